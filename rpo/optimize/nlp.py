@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
+from scipy.stats import qmc
 
 from rpo.contact.pair import WheelRailPair
 from rpo.design.dae import DesignDAE
@@ -55,13 +56,28 @@ from rpo.optimize.objectives import (
     rrd_error_term,
 )
 from rpo.optimize.transcription import Method, SharedJacobian, collocation_trace, output_grid, shooting_trace
-from rpo.optimize.variables import DesignVariables, design_variables
+from rpo.optimize.variables import DesignVariables, design_variables, tread_centre_range
 from rpo.track import SIDES
 
 __all__ = ["NLPSettings", "NLPResult", "WarmStart", "DesignNLP"]
 
 #: trust-region radii tried in turn (fraction of each variable's bound range) while Ipopt ends infeasible
 TRUST_RADII = (1.0, 0.25, 0.0625)
+#: Ipopt options of each Hessian choice (``NLPSettings.hessian``): the generalised Gauss-Newton one is exact on
+#: the explicit functions of the trace (objective terms, KS aggregates) and drops the trace's own second
+#: derivatives (:class:`rpo.optimize.transcription.SharedJacobian`); L-BFGS as before
+HESSIAN_OPTIONS = {
+    "gauss-newton": {"ipopt.hessian_approximation": "exact"},
+    "limited-memory": {
+        "ipopt.hessian_approximation": "limited-memory",
+        "ipopt.limited_memory_initialization": "constant",
+        "ipopt.limited_memory_init_val": 100.0,
+    },
+}
+#: damping added to the objective's Gauss-Newton Hessian (scaled variables, objective of order 0.1) [-]
+HESSIAN_DAMPING = 1e-2
+#: seed of the scrambled Sobol sequence of the screening stage (:meth:`DesignNLP.screen`): runs are repeatable
+SCREEN_SEED = 20261215
 #: sharpness of the Kreisselmeier-Steinhauser aggregates of the pointwise constraints (rows of order 1)
 KS_RHO = 50.0
 
@@ -130,6 +146,13 @@ class NLPSettings:
         ΔR* as the problem's parametric form, or as a B-spline (:func:`rpo.optimize.variables.bspline_start`).
     spline_per_side : int
         B-spline coefficients per side of the centre (``2 n + 1`` in all) for ``form="bspline"``.
+    print_level : int
+        Ipopt ``print_level``.
+    hessian : {"gauss-newton", "limited-memory"}
+        Hessian of the Lagrangian (:data:`HESSIAN_OPTIONS`).
+    screening : int
+        Candidates of the screening stage before a cold-started Ipopt (:meth:`DesignNLP.screen`; a power
+        of 2; 0: none, Ipopt starts from the problem's targets).
     """
 
     weights: dict[str, float] = field(
@@ -156,6 +179,8 @@ class NLPSettings:
     form: str = "parametric"
     spline_per_side: int = 8
     print_level: int = 0
+    hessian: str = "gauss-newton"
+    screening: int = 128
 
 
 @dataclass(frozen=True)
@@ -217,6 +242,7 @@ class NLPResult:
     lam_g: np.ndarray = field(repr=False)
     lam_x: np.ndarray = field(repr=False)
     x_full: np.ndarray = field(repr=False)
+    screening: dict = field(default_factory=dict)
 
     @property
     def warm_start(self) -> WarmStart:
@@ -235,6 +261,7 @@ class NLPResult:
             "objective_terms_start": self.terms_start,
             "objective_terms": self.terms,
             "max_constraint_violation": self.max_violation,
+            "screening": self.screening,
             "ipopt_stats": self.stats,
         }
 
@@ -299,7 +326,15 @@ class DesignNLP:
         dae: DesignDAE = start.dae
         self.dae = dae
         self.variables: DesignVariables = design_variables(
-            dae, rrd, band, start.p_plus, float(start.x0[1]), roll0, settings.free_roll, settings.bounds
+            dae,
+            rrd,
+            band,
+            start.p_plus,
+            float(start.x0[1]),
+            roll0,
+            settings.free_roll,
+            settings.bounds,
+            centre_range=self._centre_range(start),
         )
         dv = self.variables
         self.t_grid = output_grid(self.reach, settings.step)
@@ -346,24 +381,28 @@ class DesignNLP:
         self.ubx = np.concatenate([ubw, ubx_extra])
         self.x_extra_start = x0_extra
         self.terms_f = ca.Function("objective_terms", [x_all], [scaled])
+        # objective and constraints in one Function (one trace, no derivatives) for the screening
+        self.fg_f = ca.Function("objective_constraints", [x_all, ca.vertcat(weights, eps)], [f, g])
         self.g_f = ca.Function("constraints", [x_all, ca.vertcat(weights, eps)], [g])
         self.stress_f = ca.Function("stress_rows", [x_all], [self._stress_rows])
         opts = {
             "ipopt.tol": settings.ipopt_tol,
-            "ipopt.acceptable_tol": 1e-4,
-            "ipopt.acceptable_iter": 5,
+            # the objective is evaluated through IDAS at idas_tol (1e-6 by default): below a scaled NLP error of
+            # 1e-3 the iterations only creep (measured on the flagship, objective changes < 1 %)
+            "ipopt.acceptable_tol": 1e-3,
+            "ipopt.acceptable_iter": 3,
             "ipopt.max_iter": settings.max_iter,
             "ipopt.print_level": settings.print_level,
             "ipopt.sb": "yes",
             "print_time": False,
-            "ipopt.hessian_approximation": "limited-memory",
-            "ipopt.limited_memory_initialization": "constant",
-            "ipopt.limited_memory_init_val": 100.0,
+            **HESSIAN_OPTIONS[settings.hessian],
             "ipopt.mu_strategy": "monotone",
             "ipopt.mu_init": 1e-4,
             "ipopt.nlp_scaling_method": "gradient-based",
         }
         nlp = {"x": x_all, "p": ca.vertcat(weights, eps), "f": f, "g": g}
+        if settings.hessian == "gauss-newton":
+            opts["hess_lag"] = self._hessian(x_all, ca.vertcat(weights, eps), f, g)
         self.solver = ca.nlpsol("design_nlp", "ipopt", nlp, opts)
         # a neighbour's optimum as the start: Ipopt takes its multipliers too and does not push x into the
         # interior again (else a warm start only moves x0)
@@ -379,6 +418,23 @@ class DesignNLP:
 
     # -- construction -------------------------------------------------------------------------------
 
+    def _hessian(self, x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX) -> ca.Function:
+        """Generalised Gauss-Newton Hessian of the Lagrangian, damped: ``σ (∇²f + d I) + Σ λ_i ∇²g_i``.
+
+        The trace's second derivatives are zero (:class:`rpo.optimize.transcription.SharedJacobian`), so
+        ``∇²`` is exact on the explicit functions of the trace only. Directions that no term curves (a band
+        parameter the objective hardly sees) would give Ipopt steps of 10^3-10^4 cut by the fraction-to-the-
+        boundary rule and line searches lost in IDAS's noise (measured on the flagship): the damping bounds
+        them (``d`` = :data:`HESSIAN_DAMPING`); it changes the steps, not the KKT point.
+        """
+        sigma = ca.MX.sym("lam_f")
+        lam = ca.MX.sym("lam_g", g.numel())
+        lag = sigma * f + ca.dot(lam, g)
+        h = ca.hessian(lag, x)[0] + sigma * HESSIAN_DAMPING * ca.MX.eye(x.numel())
+        return ca.Function(
+            "nlp_hess_l", [x, p, sigma, lam], [ca.triu(h)], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
+        )
+
     def _start_trace(self, rrd: RRDTarget, band: BandTarget, roll0: float):
         """The start design traced by IDAS and shifted for least removal, as ``rpo design`` does."""
         kw = dict(
@@ -389,6 +445,13 @@ class DesignNLP:
             return least_removal_trace(self.geometry, self.pair, tr, rrd, band, **kw)[0]
         except SolveError as e:
             raise SolveError("NLP start", f"the start design cannot be traced: {e}") from e
+
+    def _centre_range(self, start) -> tuple[float, float]:
+        """Default bounds of ``band.centre``: the wheel's tread over the rail head (:func:`tread_centre_range`)."""
+        i = int(np.argmin(np.abs(start.y_w)))
+        offset = float(start.data["y_rail_left"][i] - start.data["y_wheel_left"][i])
+        cant = self.geometry.rail_placement("left").cant
+        return tread_centre_range(self.geometry.wheel("left"), self.pair.rail("left"), offset, cant)
 
     def _collocation_start(self, start) -> tuple[np.ndarray, ...]:
         """Node states of the start trace on the NLP grid (IDAS at half the step, every other point)."""
@@ -561,6 +624,67 @@ class DesignNLP:
         out["f_stress"] = float(np.max(np.array(self.stress_f(x)).ravel()))
         return out
 
+    def screen(self, p: np.ndarray, n: int) -> tuple[np.ndarray, dict]:
+        """Global screening: the NLP's objective and constraints on a space-filling set, the best as the start.
+
+        The NLP is not convex and Ipopt is a local solver: from a start in a poor basin it stays there. The
+        band's parameters (the rest at their start values; ΔR* is tied to the requirement by f_rrd) are
+        sampled by ``n`` scrambled Sobol points (:data:`SCREEN_SEED`) over their bounds; with the problem's own start, each is
+        evaluated by the NLP's own Functions without derivatives (one IDAS trace per branch). The best
+        feasible candidate (least objective) is returned, or the least-violating one if none is feasible.
+
+        Parameters
+        ----------
+        p : ndarray
+            NLP parameters (weights and ε bounds).
+        n : int
+            Number of candidates (a power of 2).
+
+        Returns
+        -------
+        x0 : ndarray
+            The chosen start (full NLP vector).
+        record : dict
+            ``candidates``, ``feasible``, ``chosen`` (``"start"`` or ``"screened"``), objective and
+            violation of the start and of the chosen point, the screened variables and ``time_s``.
+        """
+        t0 = time.perf_counter()
+        dv = self.variables
+        names = [nm for nm in dv.names if nm.startswith("band.")]
+        idx = [dv.index(nm) for nm in names]
+        lo, hi = self.lbx[idx], self.ubx[idx]
+        x_start = self.x_start()
+        cand = np.tile(x_start, (n + 1, 1))
+        cand[1:, idx] = lo + qmc.Sobol(len(idx), scramble=True, seed=SCREEN_SEED).random(n) * (hi - lo)
+        f = np.full(n + 1, np.inf)
+        viol = np.full(n + 1, np.inf)
+        with captured_stderr():
+            for k, x in enumerate(cand):
+                try:
+                    fk, gk = self.fg_f(x, p)
+                except RuntimeError:
+                    continue
+                gk = np.array(gk).ravel()
+                v = max(np.max(self.lbg - gk, initial=0.0), np.max(gk - self.ubg, initial=0.0))
+                if np.isfinite(float(fk)) and np.isfinite(v):
+                    f[k], viol[k] = float(fk), float(v)
+        feasible = viol <= 0.0
+        best = int(np.argmin(np.where(feasible, f, np.inf))) if feasible.any() else int(np.argmin(viol))
+        record = {
+            "candidates": n,
+            "evaluated": int(np.isfinite(viol[1:]).sum()),
+            "feasible": int(feasible[1:].sum()),
+            "variables": names,
+            "chosen": "start" if best == 0 else "screened",
+            "start_objective": float(f[0]),
+            "start_violation": float(viol[0]),
+            "objective": float(f[best]),
+            "violation": float(viol[best]),
+            "values": {nm: float(cand[best, i] * dv.scale[i]) for nm, i in zip(names, idx, strict=True)},
+            "time_s": time.perf_counter() - t0,
+        }
+        return cand[best].copy(), record
+
     def solve(
         self,
         weights: dict[str, float] | None = None,
@@ -587,6 +711,9 @@ class DesignNLP:
             warm = warm.warm_start
         x0 = self.x_start() if warm is None else warm.x
         start_terms = self.evaluate_terms(self.x_start())
+        screening: dict = {}
+        if warm is None and self.settings.screening > 0 and self.settings.method == "shooting":
+            x0, screening = self.screen(np.concatenate([wv, ev]), self.settings.screening)
         t0 = time.perf_counter()
         attempts = []
         # a trust region around the start: if Ipopt ends infeasible, solve again in a box shrunk 4 times
@@ -673,6 +800,7 @@ class DesignNLP:
             lam_g=np.array(sol["lam_g"]).ravel(),
             lam_x=np.array(sol["lam_x"]).ravel(),
             x_full=x,
+            screening=screening,
         )
 
     def _box(self, x0: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:

@@ -317,6 +317,20 @@ class _LastJacobian(ca.Callback):
             self.evaluations += 1
         return self._value
 
+    def has_jacobian(self) -> bool:
+        return True
+
+    def get_jacobian(self, name: str, inames, onames, opts) -> ca.Function:
+        # the trace's second derivatives are dropped (generalised Gauss-Newton Hessian, see SharedJacobian)
+        ins = [ca.MX.sym(n, self.sparsity_in(i)) for i, n in enumerate(inames[: self.n_in()])]
+        ins += [ca.MX.sym(n, self.sparsity_out(i)) for i, n in enumerate(inames[self.n_in() :])]
+        outs = [
+            ca.MX(ca.Sparsity(self.sparsity_out(i).numel(), self.sparsity_in(j).numel()))
+            for i in range(self.n_out())
+            for j in range(self.n_in())
+        ]
+        return ca.Function(name, ins, outs, inames, onames, opts)
+
 
 class SharedJacobian(ca.Callback):
     """A one-input Function whose Jacobian is computed once per input value, however often it is asked for.
@@ -359,7 +373,9 @@ class SharedJacobian(ca.Callback):
         return True
 
     def get_jacobian(self, name: str, inames, onames, opts) -> ca.Function:
-        self._jac = _LastJacobian(name, self._fun.jacobian())
+        # one cached Jacobian for the gradient, the constraint Jacobian and the Hessian graphs alike
+        if self._jac is None:
+            self._jac = _LastJacobian(name, self._fun.jacobian())
         return self._jac
 
     @property

@@ -31,6 +31,7 @@ import numpy as np
 from rpo.design.dae import DesignDAE
 from rpo.design.targets import BandTarget, ParametricBand, ParametricRRD, RRDTarget, SplineBand, SplineRRD
 from rpo.errors import SolveError
+from rpo.profiles.profile import Profile
 
 __all__ = [
     "Variable",
@@ -40,12 +41,19 @@ __all__ = [
     "bspline_start",
     "BAND_DEFAULTS",
     "SPLINE_VALUE_RANGE",
+    "TREAD_ANGLE",
+    "tread_centre_range",
 ]
 
 #: default range of each B-spline ΔR* value about its start (``optimize.bounds: {value: [lo, hi]}``) [mm]
 SPLINE_VALUE_RANGE = 3.0
 
-#: default bounds and scales of band parameters (``centre``: relative to its start value) [mm or -]
+#: largest wheel contact angle of the tread where the band's centre contact may lie: the steepest standard tread
+#: inclination, 1:20 (EN 13715 treads are 1:40 to 1:20 near the taping line) [rad]
+TREAD_ANGLE = 0.05
+
+#: default bounds and scales of band parameters (``centre``: relative to its start value when no tread range is
+#: given, see :func:`tread_centre_range`) [mm or -]
 BAND_DEFAULTS = {
     "centre": ((-4.0, 4.0), 1.0),
     "share_centre": ((0.5, 0.95), 0.1),
@@ -185,6 +193,7 @@ def design_variables(
     roll0: float,
     free_roll: bool,
     bounds: dict[str, tuple[float, float]],
+    centre_range: tuple[float, float] | None = None,
 ) -> DesignVariables:
     """The decision variables of a design, with their start values and bounds.
 
@@ -205,6 +214,9 @@ def design_variables(
         ``optimize.bounds`` of the problem: ``conicity``, ``onset``, ``delta_r_end``,
         ``centre``, ``share_centre``, ``share_end``, ``roll0``, ``z_w0`` (relative to
         the start, [mm])).
+    centre_range : (float, float), optional
+        Default bounds of ``band.centre`` [mm, rail frame] (:func:`tread_centre_range`, widened to hold the
+        start); without it, start ± 4 mm.
 
     Raises
     ------
@@ -248,7 +260,8 @@ def design_variables(
         v = float(bvals[i])
         default, scale = BAND_DEFAULTS.get(name, ((0.5 * v, 2.0 * v), max(abs(v), 0.1)))
         if name == "centre":
-            default = (v + default[0], v + default[1])
+            default = (v + default[0], v + default[1]) if centre_range is None else centre_range
+            default = (min(default[0], v), max(default[1], v))
         add(f"band.{name}", v, default, scale)
     if free_roll:
         add("roll0", roll0, (-0.003, 0.003), 1e-3)
@@ -256,6 +269,53 @@ def design_variables(
     lo, hi = bounds.get("z_w0", (0.0, 0.0))
     vs.append(Variable("z_w0", float(z_w0), float(z_w0 + lo), float(z_w0 + hi), 1.0))
     return DesignVariables(tuple(vs), rrd, band, np.asarray(p_start, dtype=float), spline_map)
+
+
+def tread_centre_range(
+    wheel: Profile, rail: Profile, offset: float, cant: float, angle: float = TREAD_ANGLE
+) -> tuple[float, float]:
+    """Where the band's centre contact may lie on the rail: under the wheel's tread, on the rail's head.
+
+    At ``y_w = 0`` a rail point ``u`` touches the wheel point ``u - offset`` (wheel frame). The range is the
+    stretch of ``u`` around the taping line (wheel ``y = 0``) where the wheel's contact angle is at most
+    ``angle`` (its tread, not the throat or flange) and the stock rail's slope in its own frame at most
+    ``angle + |cant|`` (its head, not the gauge or field face) — the physical default bounds of
+    ``band.centre`` (the screening of :mod:`rpo.optimize.nlp` samples them).
+
+    Parameters
+    ----------
+    wheel, rail : Profile
+        The left wheel (wheel frame) and the left stock rail (rail frame).
+    offset : float
+        ``u - y_wheel`` of the centre contact at zero roll [mm].
+    cant : float
+        Rail cant [rad].
+    angle : float
+        Largest tread contact angle [rad].
+
+    Raises
+    ------
+    SolveError
+        ``stage="NLP setup"`` when the taping line is not over the rail's head.
+    """
+    u = np.arange(rail.y_min, rail.y_max, 0.05)
+    with np.errstate(invalid="ignore"):
+        ok = (np.abs(np.arctan(wheel.slope(u - offset))) <= angle) & (
+            np.abs(np.arctan(rail.slope(u))) <= angle + abs(cant)
+        )
+    k = int(np.argmin(np.abs(u - offset)))
+    if not ok[k]:
+        raise SolveError(
+            "NLP setup",
+            f"the wheel's taping line (rail y = {offset:.2f} mm at the centre) is not over the rail head: "
+            "give optimize.bounds.centre",
+        )
+    lo, hi = k, k
+    while lo > 0 and ok[lo - 1]:
+        lo -= 1
+    while hi < u.size - 1 and ok[hi + 1]:
+        hi += 1
+    return float(u[lo]), float(u[hi])
 
 
 def spline_coefficient_map(rrd: SplineRRD) -> np.ndarray:

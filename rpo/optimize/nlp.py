@@ -629,8 +629,8 @@ class DesignNLP:
 
         The NLP is not convex and Ipopt is a local solver: from a start in a poor basin it stays there. The
         band's parameters (the rest at their start values; ΔR* is tied to the requirement by f_rrd) are
-        sampled by ``n`` scrambled Sobol points (:data:`SCREEN_SEED`) over their bounds; with the problem's own start, each is
-        evaluated by the NLP's own Functions without derivatives (one IDAS trace per branch). The best
+        sampled by ``n`` scrambled Sobol points (:data:`SCREEN_SEED`) over their bounds; with the problem's own
+        start, each is evaluated by the NLP's own Functions without derivatives (one IDAS trace per branch). The best
         feasible candidate (least objective) is returned, or the least-violating one if none is feasible.
 
         Parameters

@@ -710,10 +710,14 @@ def cmd_pareto(a: argparse.Namespace) -> Path:
         f"  {s['points']} points, {s['verified']} verified, {s['nondominated']} non-dominated "
         f"({s['nondominated_removal_only']} removal-only), hypervolume {s['hypervolume']:.4g}, {s['wall_time_s']:.0f} s"
     )
+    print(
+        f"  {s['goals_met']} meet every goal of the problem ({s['nondominated_goals_met']} non-dominated), "
+        f"{s['usable']} also the stress goal ({s['nondominated_usable']} non-dominated)"
+    )
     if run.knee:
         k = s["knee_row"]
         print(
-            f"  knee {run.knee}: RRD error {k['verified_rrd_error_pct']:.3f} %, "
+            f"  knee {run.knee} (chosen among: {s['knee_among']}): RRD error {k['verified_rrd_error_pct']:.3f} %, "
             f"conicity {k['verified_conicity_3mm']:.4f}, p_max (BEM) {k['verified_p_max_mpa']:.0f} MPa "
             f"({abs(k['p_max_below_worn_pct']):.1f} % {'below' if k['p_max_below_worn_pct'] >= 0 else 'above'} "
             f"the worn rail's {s['worn_p_max']['bem_mpa']:.0f} MPa), "

@@ -109,12 +109,15 @@ def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
 
     from rpo.optimize.objectives import TERMS
     from rpo.problem.optimize import problem_nlp, settings_of
-    from rpo.problem.pareto import peak_pressure, sweep_points, verify_optimum
+    from rpo.problem.pareto import goal_epsilon, peak_pressure, sweep_points, verify_optimum
+    from rpo.problem.run import solve
 
     built = problem_nlp(flagship)
     nlp = built.nlp
     point_nlp = problem_nlp(flagship, settings_of(flagship, max_iter=flagship.problem.optimize.pareto.max_iter)).nlp
-    point = sweep_points(flagship)[12]
+    # a goal-constrained point, as rpo pareto runs it (the bound from the problem's own design)
+    own = solve(flagship, progress=lambda *_: None).summary["rrd_error_pct"]
+    point = sweep_points(flagship, goal_epsilon(flagship, own))[12]
     x = nlp.x_start()
     xs = ca.MX.sym("x", x.size)
     pv = np.concatenate([nlp.weights_vector(nlp.settings.weights), np.full(len(TERMS), 1e6)])
@@ -135,10 +138,10 @@ def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
             "the trace's IDAS Jacobian shared by grad_f and jac_g)",
         ),
         "pareto_point_flagship": (
-            lambda: verify_optimum(flagship, point_nlp.solve(point.weights)),
+            lambda: verify_optimum(flagship, point_nlp.solve(point.weights, point.epsilon)),
             f"one rpo pareto point of the flagship: Ipopt from the start ({point_nlp.settings.max_iter} iterations "
-            f"at most, weights {point.id}) and its independent verification (design, forward contact, loaded KP, "
-            "KP p_max, BEM p_max search)",
+            f"at most, goal-constrained, weights {point.id}) and its independent verification (design, forward "
+            "contact, loaded KP, KP p_max, BEM p_max search)",
         ),
         "pareto_peak_pressure_worn": (
             lambda: peak_pressure(built.original, flagship.problem.verify.load, flagship.problem.design.y_end),

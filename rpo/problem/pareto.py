@@ -1,8 +1,18 @@
 """``rpo pareto``: a front of grinding designs, every point verified independently.
 
+Goal constraints (``optimize.pareto.goal_constraints``, default on): every
+point of the sweep is an NLP with the problem's goals as ε-constraints — the
+RRD error ``f_rrd`` at most a share of the budget the load compensation leaves
+below ``goals.rrd_error_pct`` (:func:`goal_epsilon`), the conicity inside
+``goals.conicity_3mm`` (``f_conicity`` ~ 0) — so that the sweep trades what may
+be traded (contact stress, metal removed, RRD error within its goal) and the
+knee is chosen among usable designs. Without them the weighted sum trades the
+RRD error itself away (docs/optimization.md §7: 46-51 % on the removal extreme).
+
 Sweep (:mod:`rpo.optimize.pareto`): a weighted sum over the simplex of the
-(f_rrd, f_conicity, f_stress) weights (``optimize.pareto.divisions``), then an
-ε-constraint sweep on f_stress and on f_removal between the values the
+(f_rrd, f_stress, f_removal) weights (goal-constrained; (f_rrd, f_conicity,
+f_stress) without the goal constraints) with ``optimize.pareto.divisions``,
+then an ε-constraint sweep on f_stress and on f_removal between the values the
 weighted-sum points reached (``optimize.pareto.epsilon_points`` each), which
 reaches non-convex parts of the front a weighted sum cannot. Neighbouring
 points form chains; each chain runs in one worker (a local process, or a Dask
@@ -44,6 +54,10 @@ __all__ = [
     "peak_pressure",
     "PARETO_COLUMNS",
     "OBJECTIVES",
+    "goal_epsilon",
+    "choose_knee",
+    "CONICITY_EPSILON",
+    "STRESS_GOAL_PCT",
 ]
 
 #: objectives of the front (all minimised)
@@ -55,6 +69,9 @@ PARETO_COLUMNS = (
     "w_rrd",
     "w_conicity",
     "w_stress",
+    "w_removal",
+    "eps_rrd",
+    "eps_conicity",
     "eps_stress",
     "eps_removal",
     "f_rrd",
@@ -74,6 +91,9 @@ PARETO_COLUMNS = (
     "max_removal_mm",
     "min_removal_mm",
     "goals_met",
+    "goals_unmet",
+    "p_max_goal_met",
+    "usable",
     "status",
     "iterations",
     "wall_time_s",
@@ -90,6 +110,11 @@ BEM_GRID_TOLERANCE = 0.05
 #: NLP vs verification: RRD error [percentage points] and conicity [-] beyond which a point is flagged
 RRD_TOLERANCE_PCT = 1.0
 CONICITY_TOLERANCE = 0.005
+#: goal constraint on f_conicity (mean distance of the harmonic conicity at 1-3 mm from the goal window) [-]:
+#: the smooth max(·, 0) of the term is 5e-5 at the window's edge, so 1e-4 allows 7.5e-5 outside it, ~0
+CONICITY_EPSILON = 1e-4
+#: the stress goal of a usable design: largest BEM p_max (both cell sizes) this far below the worn rail's [%]
+STRESS_GOAL_PCT = 10.0
 
 _WORKER: dict[str, object] = {}
 
@@ -106,13 +131,44 @@ class ParetoRun:
     summary: dict
 
 
-def sweep_points(lp: LoadedProblem) -> list[SweepPoint]:
-    """The weighted-sum points of the problem (the ε points follow from their results), snake-ordered."""
+def goal_epsilon(lp: LoadedProblem, design_rrd_error_pct: float) -> dict[str, float]:
+    """The ε bounds that make every point of the sweep meet the problem's RRD and conicity goals.
+
+    ``f_rrd`` (ΔR* against the requirement) may use ``optimize.pareto.rrd_share`` of the budget that
+    ``goals.rrd_error_pct`` leaves once the problem's own design is verified: the verified error is that of
+    the traced ΔR*, which the load compensation moves off the requirement (``design_rrd_error_pct``, the
+    problem's own design's verified error, ~0.7 % of the flagship's 1 %); Eq. 13 is an L1 norm, so the
+    verified error is at most ``f_rrd`` plus the compensation's share — which varies from design to design,
+    hence the share < 1. ``f_conicity`` at most :data:`CONICITY_EPSILON` (inside the window).
+
+    Parameters
+    ----------
+    design_rrd_error_pct : float
+        Verified RRD error of the problem's own design against its requirement [%].
+    """
+    cfg = lp.problem.optimize.pareto
+    budget = lp.problem.goals.rrd_error_pct - design_rrd_error_pct
+    # a start on the requirement (f_rrd = 0) stays feasible even when the compensation spends the whole budget
+    return {"f_rrd": max(cfg.rrd_share * budget, 1e-3), "f_conicity": CONICITY_EPSILON}
+
+
+def sweep_points(lp: LoadedProblem, goal: dict[str, float] | None = None) -> list[SweepPoint]:
+    """The weighted-sum points of the problem (the ε points follow from their results), snake-ordered.
+
+    With ``goal`` (the ε bounds of :func:`goal_epsilon`) the simplex is over the terms a goal-meeting design
+    may trade, (f_rrd, f_stress, f_removal) at unit multipliers (f_conicity is ~0 inside its window, so its
+    weight would not move a point); without, over (f_rrd, f_conicity, f_stress) with f_rrd and f_conicity ×10.
+    """
     base = lp.problem.optimize.weights.model_dump()
+    divisions = lp.problem.optimize.pareto.divisions
     pts = []
-    for k, w in enumerate(weight_simplex(("f_rrd", "f_conicity", "f_stress"), lp.problem.optimize.pareto.divisions)):
-        weights = {**base, "f_rrd": 10 * w["f_rrd"], "f_conicity": 10 * w["f_conicity"], "f_stress": w["f_stress"]}
-        pts.append(SweepPoint(f"w{k:02d}", weights, {}, "weighted"))
+    if goal is None:
+        for k, w in enumerate(weight_simplex(("f_rrd", "f_conicity", "f_stress"), divisions)):
+            weights = {**base, "f_rrd": 10 * w["f_rrd"], "f_conicity": 10 * w["f_conicity"], "f_stress": w["f_stress"]}
+            pts.append(SweepPoint(f"w{k:02d}", weights, {}, "weighted"))
+        return pts
+    for k, w in enumerate(weight_simplex(("f_rrd", "f_stress", "f_removal"), divisions)):
+        pts.append(SweepPoint(f"w{k:02d}", {**base, **w}, dict(goal), "weighted"))
     return pts
 
 
@@ -237,6 +293,9 @@ def verify_optimum(lp: LoadedProblem, result: NLPResult) -> dict:
         "max_removal_mm": s["max_removal_mm"],
         "min_removal_mm": s["min_removal_mm"],
         "goals_met": all(g["met"] for g in s["goals"].values()),
+        "goals_unmet": " ".join(k for k, g in s["goals"].items() if not g["met"]),
+        # the issue's stress goal, on both cell sizes (a rail corner's value grows as the cells shrink)
+        "p_max_goal_met": max(p_bem, peak.bem_fine) <= (1.0 - STRESS_GOAL_PCT / 100.0) * worn.bem,
         "profiles": profiles,
         "chosen": (result.rrd, result.band, result.roll0),
     }
@@ -250,6 +309,9 @@ def _row(point: SweepPoint, res: NLPResult | None, ver: dict | None, error: str 
         "w_rrd": w.get("f_rrd", 0.0),
         "w_conicity": w.get("f_conicity", 0.0),
         "w_stress": w.get("f_stress", 0.0),
+        "w_removal": w.get("f_removal", 0.0),
+        "eps_rrd": e.get("f_rrd", np.nan),
+        "eps_conicity": e.get("f_conicity", np.nan),
         "eps_stress": e.get("f_stress", np.nan),
         "eps_removal": e.get("f_removal", np.nan),
     }
@@ -364,10 +426,21 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
     workers = cfg.workers if workers is None else workers
     progress = progress or (lambda *_: None)
     path = str(Path(lp.path).resolve())
-    points = sweep_points(lp)
+    goal, own = None, None
+    if cfg.goal_constraints:
+        from rpo.problem.run import solve
+
+        # the problem's own design: how much of the RRD-error budget its load compensation spends (if it
+        # cannot be designed, the whole budget is taken; the verification still decides every goal)
+        try:
+            own = solve(lp, progress=lambda *_: None).summary["rrd_error_pct"]
+        except SolveError:
+            own = None
+        goal = goal_epsilon(lp, 0.0 if own is None else own)
+    points = sweep_points(lp, goal)
     n_chains = max(workers, 1)
     results = _run_all(path, chains(points, n_chains), workers, scheduler, progress)
-    groups, starts = epsilon_chains(lp, results, n_chains)
+    groups, starts = epsilon_chains(lp, results, n_chains, goal)
     if groups:
         results += _run_all(path, groups, workers, scheduler, progress, starts)
     rows = [r for r, _, _ in results]
@@ -382,12 +455,10 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
     nd = front.nondominated()
     table["nondominated"] = nd
     table["disagrees"] = _disagrees(table, lp)
-    knee = None
-    if nd.any():
-        # the knee among the non-dominated designs that meet every goal of the problem (if any do)
-        meets = table.goals_met.fillna(False).to_numpy(bool)
-        k, pw = front.knee(meets if (nd & meets).any() else None)
-        knee = front.ids[k]
+    meets = table.goals_met.astype("boolean").fillna(False).to_numpy(bool)
+    usable = meets & table.p_max_goal_met.astype("boolean").fillna(False).to_numpy(bool)
+    table["usable"] = usable
+    knee, knee_among = choose_knee(front, usable, meets)
     summary = {
         "problem": lp.problem.name,
         "points": int(len(table)),
@@ -395,7 +466,14 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
         "failed": int((~np.isfinite(table.f_rrd.to_numpy(float))).sum()),
         "nondominated": int(nd.sum()),
         "nondominated_removal_only": int((nd & (table.min_removal_mm.to_numpy(float) >= -0.01)).sum()),
+        "goals_met": int(meets.sum()),
+        "usable": int(usable.sum()),
+        "nondominated_goals_met": int((nd & meets).sum()),
+        "nondominated_usable": int((nd & usable).sum()),
+        "goal_constraints": goal,
+        "own_design_rrd_error_pct": own,
         "knee": knee,
+        "knee_among": knee_among,
         "hypervolume": front.hypervolume() if nd.any() else 0.0,
         "hypervolume_reference": front.reference_point().tolist() if nd.any() else None,
         "objectives": list(OBJECTIVES),
@@ -417,8 +495,23 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
     return ParetoRun(table[list(PARETO_COLUMNS) + xcols], front, knee, profiles, chosen, summary)
 
 
+def choose_knee(front: ParetoSet, usable: np.ndarray, meets: np.ndarray) -> tuple[str | None, str | None]:
+    """The knee of the front and the set it was chosen among.
+
+    Among the non-dominated designs that are usable (every goal of the problem and the stress goal), else
+    among those that meet the problem's goals, else on the whole front; ``(None, None)`` without a front.
+    Returns ``(id, "usable" | "goals_met" | "front")``.
+    """
+    nd = front.nondominated()
+    if not nd.any():
+        return None, None
+    tiers = (("usable", usable), ("goals_met", meets), ("front", None))
+    among, mask = next((t, m) for t, m in tiers if m is None or (nd & m).any())
+    return front.ids[front.knee(mask)[0]], among
+
+
 def epsilon_chains(
-    lp: LoadedProblem, results: list, n_chains: int
+    lp: LoadedProblem, results: list, n_chains: int, goal: dict[str, float] | None = None
 ) -> tuple[list[list[SweepPoint]], list[WarmStart | None]]:
     """ε-constraint chains on f_stress and on f_removal, with the warm start of each chain.
 
@@ -427,7 +520,7 @@ def epsilon_chains(
     previous) and starts from the weighted-sum optimum nearest to its first level among those meeting it.
     (Running from the tightest level, started at the weighted optimum meeting every level, left more points
     infeasible after the iteration limit: on the flagship 10 of 12 against 4 of 12.) The other terms keep the
-    problem's weights; the bounded term's weight is 0.
+    problem's weights; the bounded term's weight is 0. ``goal`` (:func:`goal_epsilon`) bounds every point too.
     """
     cfg = lp.problem.optimize.pareto
     ok = [(r, w) for r, _, w in results if w is not None and np.isfinite(r.get("f_rrd", np.nan))]
@@ -439,7 +532,10 @@ def epsilon_chains(
         vals = np.array([r[name] for r, _ in ok])
         levels = epsilon_points(float(vals.min()), float(vals.max()), cfg.epsilon_points)[::-1]
         w = {**lp.problem.optimize.weights.model_dump(), name: 0.0}
-        pts = [SweepPoint(f"e{name[2:5]}{k:02d}", w, {name: float(v)}, "epsilon") for k, v in enumerate(levels)]
+        pts = [
+            SweepPoint(f"e{name[2:5]}{k:02d}", w, {**(goal or {}), name: float(v)}, "epsilon")
+            for k, v in enumerate(levels)
+        ]
         for chain in chains(pts, per_term):
             if not chain:
                 continue

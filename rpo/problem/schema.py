@@ -458,6 +458,18 @@ class ParetoSpec(_Strict):
     ] = 6
     workers: Annotated[int, Field(ge=1, le=64, description="local worker processes")] = 2
     max_iter: Annotated[int, Field(ge=1, le=2000, description="Ipopt iteration limit per point (warm started)")] = 20
+    goal_constraints: Annotated[
+        bool,
+        Field(description="every point constrained to the problem's RRD and conicity goals (ε on f_rrd, f_conicity)"),
+    ] = True
+    rrd_share: Annotated[
+        float,
+        Field(
+            gt=0,
+            le=1,
+            description="share of the RRD-error budget left by the load compensation that f_rrd may use [-]",
+        ),
+    ] = 0.5
 
 
 class OptimizeSpec(_Strict):

@@ -1,0 +1,95 @@
+"""rpo pareto with the problem's goals as constraints of every point: bounds, sweep points, knee choice."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rpo.optimize.nlp import WarmStart
+from rpo.optimize.pareto import ParetoSet
+from rpo.problem import load_problem
+from rpo.problem.pareto import CONICITY_EPSILON, choose_knee, epsilon_chains, goal_epsilon, sweep_points
+
+ROOT = Path(__file__).resolve().parents[1]
+FLAGSHIP = ROOT / "problems" / "lma_cn60_worn.yaml"
+
+
+def _flagship(tmp_path: Path, extra: str = "", **replace: str):
+    text = FLAGSHIP.read_text().replace("../rpo/data", str(ROOT / "rpo" / "data"))
+    for old, new in replace.items():
+        assert old in text
+        text = text.replace(old, new)
+    path = tmp_path / "p.yaml"
+    path.write_text(text + extra)
+    return load_problem(path)
+
+
+def test_goal_bounds_follow_the_problem_goals(tmp_path):
+    lp = _flagship(tmp_path)
+    # f_rrd may use half (the default share) of what the 1 % goal leaves after the compensation's 0.7 %
+    assert goal_epsilon(lp, 0.7) == pytest.approx({"f_rrd": 0.15, "f_conicity": CONICITY_EPSILON})
+    lp2 = _flagship(
+        tmp_path, "optimize:\n  pareto: {rrd_share: 0.25}\n", **{"rrd_error_pct: 1.0": "rrd_error_pct: 2.0"}
+    )
+    assert goal_epsilon(lp2, 0.7)["f_rrd"] == pytest.approx(0.25 * 1.3)
+    # a compensation that spends the whole budget still leaves the requirement itself (f_rrd = 0) feasible
+    assert 0 < goal_epsilon(lp, 1.2)["f_rrd"] <= 1e-3
+
+
+def test_every_sweep_point_carries_the_goal_bounds(tmp_path):
+    lp = _flagship(tmp_path)
+    goal = goal_epsilon(lp, 0.7)
+    pts = sweep_points(lp, goal)
+    assert len(pts) == 15  # divisions 4 on a 3-term simplex
+    base = lp.problem.optimize.weights.model_dump()
+    for p in pts:
+        assert p.epsilon == goal
+        # the simplex is over the traded terms; the constrained conicity keeps its problem weight
+        assert p.weights["f_rrd"] + p.weights["f_stress"] + p.weights["f_removal"] == pytest.approx(1.0)
+        assert p.weights["f_conicity"] == base["f_conicity"]
+    assert all(not p.epsilon for p in sweep_points(lp))  # the unconstrained sweep of before
+
+    rng = np.random.default_rng(1)
+    warm = WarmStart(np.zeros(3), np.zeros(2), np.zeros(3))
+    results = [({"f_rrd": 0.1, "f_stress": s, "f_removal": r}, None, warm) for s, r in rng.random((6, 2)) + 1]
+    results.append(({"f_rrd": np.nan, "f_stress": 9.0, "f_removal": 9.0}, None, None))  # a failed point: ignored
+    groups, starts = epsilon_chains(lp, results, 2, goal)
+    assert len(groups) == len(starts) == 2
+    for chain in groups:
+        for p in chain:
+            (name,) = set(p.epsilon) - set(goal)
+            assert {k: p.epsilon[k] for k in goal} == goal and p.weights[name] == 0.0
+            vals = [r[name] for r, _, w in results if w is not None]
+            assert min(vals) < p.epsilon[name] < max(vals)
+
+
+def test_knee_is_chosen_among_goal_meeting_points():
+    # a 2-objective front; the point nearest the ideal (index 2) misses a goal
+    F = np.array([[0.0, 1.0], [0.3, 0.5], [0.35, 0.35], [0.5, 0.3], [1.0, 0.0], [0.9, 0.9]])
+    ps = ParetoSet(tuple(f"p{i}" for i in range(6)), np.zeros((6, 0)), F, np.zeros((6, 1)), ("a", "b"))
+    assert choose_knee(ps, np.zeros(6, bool), np.zeros(6, bool)) == ("p2", "front")
+    meets = np.array([True, True, False, True, True, True])
+    assert choose_knee(ps, np.zeros(6, bool), meets) in {("p1", "goals_met"), ("p3", "goals_met")}
+    usable = np.array([True, False, False, False, False, True])  # p5 is dominated: never the knee
+    assert choose_knee(ps, usable, meets) == ("p0", "usable")
+
+
+@pytest.mark.slow
+def test_small_goal_constrained_front(tmp_path):
+    from rpo.problem.pareto import run_pareto
+
+    lp = _flagship(tmp_path, "optimize:\n  pareto: {divisions: 1, epsilon_points: 0, workers: 1, max_iter: 4}\n")
+    run = run_pareto(lp, workers=1)
+    t, s = run.table, run.summary
+    goal = s["goal_constraints"]
+    # the bound is set from the problem's goal and its own design's verified error (its load compensation)
+    assert goal["f_rrd"] == pytest.approx(0.5 * (1.0 - s["own_design_rrd_error_pct"]))
+    assert len(t) == 3 and np.allclose(t.eps_rrd, goal["f_rrd"])
+    ok = ~t.status.str.startswith(("infeasible", "failed"))
+    assert ok.any(), list(t.status)
+    # the NLP ends feasible (violation <= 1e-4 in scaled units) on every kept point: the goals hold in the NLP
+    assert (t.f_rrd[ok] <= goal["f_rrd"] + 1e-4).all() and (t.f_conicity[ok] <= CONICITY_EPSILON + 1e-6).all()
+    if s["knee"] is not None and s["nondominated_goals_met"]:
+        assert bool(t.set_index("id").goals_met[s["knee"]]) and s["knee_among"] in ("usable", "goals_met")

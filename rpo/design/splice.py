@@ -376,6 +376,29 @@ def _ramp(t: np.ndarray) -> np.ndarray:
     return t * t * (3.0 - 2.0 * t)
 
 
+def _longest_ramps(trace: DesignTrace, side: Side, clear: float, bend: float) -> dict:
+    """Per end, the longest clearance ramp that leaves the extreme wheel at least as fast as the band does [mm].
+
+    The ramp's clearance ``clear * _ramp(d / L)`` gives the rail a relative curvature ``6 clear / L^2`` to the
+    extreme wheel pose at the band end; it must not fall below the band's own ``kappa_rel`` there (nor below
+    ``bend``), or the loaded patch of the last positions spreads beyond the band: ``L <= sqrt(6 clear / kappa)``.
+    """
+    u, k = trace.data[f"y_rail_{side}"], trace.data[f"kappa_rel_{side}"]
+    out = {}
+    for end, i in (("field", int(np.argmin(u))), ("gauge", int(np.argmax(u)))):
+        kappa = max(float(k[i]) if np.isfinite(k[i]) else 0.0, bend)
+        out[end] = float(np.sqrt(6.0 * clear / kappa)) if kappa > 0.0 else np.inf
+    return out
+
+
+def _candidates(lengths: tuple[float, ...], longest: float) -> list[float]:
+    """The ramp lengths of ``lengths`` below ``longest``, and ``longest`` itself when within their range [mm]."""
+    below = [v for v in lengths if v < longest]
+    if lengths[0] <= longest <= lengths[-1]:
+        below.append(longest)
+    return below or list(lengths[:1])
+
+
 def _build(
     u, z, stock: Profile, envelope: np.ndarray, yy: np.ndarray, ramps: tuple[float, float], clear: float, bend: float
 ):
@@ -392,10 +415,13 @@ def _build(
     mid = (yy >= ua) & (yy <= ub)
     E[mid] = band(yy[mid])
     hi, lo = yy > ub, yy < ua
+    # each rope starts at the band's last grid point, one full step before its first own point (a start at the
+    # band end itself, a fraction of a step before the grid, would shift the rope by that fraction: a step)
+    a, b = yy[mid][[0, -1]]
     c_hi = ceiling[hi] - clear * _ramp((yy[hi] - ub) / ramps[1])
-    E[hi] = _rope(float(band(ub)), float(band(ub, 1)), c_hi, SPLICE_STEP, bend)
+    E[hi] = _rope(float(band(b)), float(band(b, 1)), c_hi, SPLICE_STEP, bend)
     c_lo = (ceiling[lo] - clear * _ramp((ua - yy[lo]) / ramps[0]))[::-1]
-    E[lo] = _rope(float(band(ua)), -float(band(ua, 1)), c_lo, SPLICE_STEP, bend)[::-1]
+    E[lo] = _rope(float(band(a)), -float(band(a, 1)), c_lo, SPLICE_STEP, bend)[::-1]
     return _smooth_min(E, f), f
 
 
@@ -461,7 +487,8 @@ def splice_rail(
     geometry : DesignGeometry
         Wheels and placements (for the wheel envelope and the clearance check).
     transition : float, optional
-        Length of the clearance ramps beyond the band [mm]; default: chosen per end (:data:`TRANSITIONS`).
+        Length of the clearance ramps beyond the band [mm]; default: chosen per end (:data:`TRANSITIONS`,
+        at most :func:`_longest_ramps`).
     name : str, optional
         Name of the new profile.
     y_range : (float, float), optional
@@ -491,10 +518,11 @@ def splice_rail(
     stock by the smooth minimum: it removes metal only where a wheel of the
     traced range would otherwise come within the clearance of the rail (the
     gauge face in front of the flange root, a field shoulder under the wheel's
-    field side). Each end's ramp is the one of :data:`TRANSITIONS` with the fewest
-    second contacts on that end, then the least concave ground width there,
-    then the least removed area; when the best still has second contacts or
-    concave parts, ``notes`` says why.
+    field side). Each end's ramp is at most the length that keeps the band end's
+    relative curvature (:func:`_longest_ramps`); among the lengths of :data:`TRANSITIONS`
+    below it and that length itself, the one with the fewest second contacts on that end,
+    then the least concave ground width there, then the least removed area; when the best
+    still has second contacts or concave parts, ``notes`` says why.
     """
     u, z, _ = trace.rail_points(side)
     keep = np.concatenate([[True], np.diff(u) > 1e-3])  # drop near-duplicate points
@@ -530,10 +558,11 @@ def splice_rail(
         return (len(found), width, float(np.trapezoid(np.maximum(g, 0.0), yy))), found
 
     lengths = TRANSITIONS if transition is None else (transition,)
+    longest = _longest_ramps(trace, side, clear, bend)
     chosen, notes = {"field": lengths[0], "gauge": lengths[0]}, []
     for end in ("field", "gauge"):
         best = None
-        for L in lengths:
+        for L in _candidates(lengths, longest[end]):
             ramps = (L, chosen["gauge"]) if end == "field" else (chosen["field"], L)
             score, found = assess(ramps, end)
             if best is None or score < best[0]:

@@ -50,7 +50,13 @@ def test_constraint_jacobian_matches_central_differences(flagship_nlp):
     # field side) the finite differences are not a reference
     scale = np.maximum(1.0, np.abs(fd))
     converged = np.all(np.abs(fd_h - fd_h2) <= 1e-3 * scale, axis=1)
-    assert converged.mean() > 0.9
+    # the two gauge-widening rows (after the five objective terms): their differences carry IDAS's noise on
+    # the wheelset height (z_w ~ 430 mm x 1e-10 / (h/2), ~1e-2 in the rows' 0.01 mm units, measured 2e-3):
+    # checked at that level against the step-h differences, and left out of the statistics below
+    gauge = 5 + np.arange(2)
+    assert np.max(np.abs(jac[gauge] - fd_h[gauge])) < 5e-3
+    converged[gauge] = False
+    assert converged.sum() > 0.9 * (converged.size - gauge.size)
     rel = np.abs(jac - fd) / scale
     # measured (CasADi 3.8.2): median 3e-7, 99 % below 1e-4, largest 4e-4 (removal rows, scaled by
     # 1/0.01 mm: 4e-6 mm per unit step). What remains is IDAS's error control on the sensitivities;

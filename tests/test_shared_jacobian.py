@@ -47,3 +47,25 @@ def test_a_failing_evaluation_gives_nan_and_keeps_the_reason():
     out = shared(ca.DM(0.0))
     assert np.isnan(float(out))
     assert shared.last_error
+
+
+def test_gauss_newton_hessian_drops_only_the_trace_second_derivatives():
+    # a zero-residual least-squares toy: r(w) = trace(w) - data with a nonlinear trace behind SharedJacobian
+    w = ca.MX.sym("w", 2)
+    fun = ca.Function("toy_trace", [w], [ca.vertcat(ca.sin(w[0]) + w[1] ** 2, ca.exp(w[1]) - w[0], w[0] * w[1])])
+    shared = SharedJacobian(fun)
+    w_star = np.array([0.3, -0.4])
+    data = np.array(fun(w_star)).ravel()
+    x = ca.MX.sym("x", 2)
+    f = ca.sumsqr(shared(x) - data)
+    # the Hessian CasADi forms through the shared trace is the Gauss-Newton one, 2 J^T J (exact outer part)
+    x0 = np.array([1.0, 0.5])
+    h = np.array(ca.Function("h", [x], [ca.hessian(f, x)[0]])(x0))
+    jac = np.array(ca.Function("j", [x], [ca.jacobian(fun(x), x)])(x0))
+    np.testing.assert_allclose(h, 2 * jac.T @ jac, rtol=1e-12, atol=1e-12)
+    solver = ca.nlpsol("gn", "ipopt", {"x": x, "f": f}, {**OPTS, "ipopt.hessian_approximation": "exact"})
+    r = solver(x0=x0)
+    st = solver.stats()
+    # on a zero-residual problem Gauss-Newton converges like Newton: a handful of iterations
+    assert st["return_status"] == "Solve_Succeeded" and st["iter_count"] <= 12
+    np.testing.assert_allclose(np.array(r["x"]).ravel(), w_star, atol=1e-6)

@@ -57,7 +57,7 @@ from rpo.optimize.objectives import (
 )
 from rpo.optimize.transcription import Method, SharedJacobian, collocation_trace, output_grid, shooting_trace
 from rpo.optimize.variables import DesignVariables, design_variables, tread_centre_range
-from rpo.track import SIDES
+from rpo.track import SIDES, gauge_point
 
 __all__ = ["NLPSettings", "NLPResult", "WarmStart", "DesignNLP"]
 
@@ -74,6 +74,9 @@ HESSIAN_OPTIONS = {
         "ipopt.limited_memory_init_val": 100.0,
     },
 }
+#: the gauge-widening rows keep the flange this much inside the limit: the splice's convex join and clearance
+#: ramp cut a little more than the flange envelope (measured on the flagship: 2.003 mm at an NLP limit of 2.0)
+GAUGE_MARGIN = 0.01
 #: damping added to the objective's Gauss-Newton Hessian (scaled variables, objective of order 0.1) [-]
 HESSIAN_DAMPING = 1e-2
 #: seed of the scrambled Sobol sequence of the screening stage (:meth:`DesignNLP.screen`): runs are repeatable
@@ -114,6 +117,51 @@ def ks_min(v: ca.MX, rho: float) -> ca.MX:
     """Smooth minimum ``m - log(Σ exp(-ρ (v - m))) / ρ`` (``m = min v``; ``<= min v``, within ``log(n)/ρ``)."""
     m = ca.mmin(v)
     return m - ca.log(ca.sum1(ca.exp(-rho * (v - m)))) / rho
+
+
+class BestIterate(ca.Callback):
+    """Ipopt's iteration callback keeping its best feasible iterate (least objective, constraints met).
+
+    An interior-point line search that fails in IDAS's noise sends Ipopt into its restoration phase, which
+    ignores the objective: from a feasible point it can end far uphill (measured on the flagship: objective
+    0.11 -> 9). The best feasible iterate is then the answer (``NLPResult.stats["best_iterate"]``).
+    """
+
+    def __init__(self, name: str, nx: int, ng: int, np_: int, feasible) -> None:
+        ca.Callback.__init__(self)
+        self._sizes = {"x": nx, "f": 1, "g": ng, "lam_x": nx, "lam_g": ng, "lam_p": np_}
+        self._feasible = feasible
+        self.reset()
+        self.construct(name, {})
+
+    def reset(self) -> None:
+        """Forget the previous solve."""
+        self.best: tuple[float, np.ndarray, int] | None = None
+        self.iteration = 0
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self._sizes[ca.nlpsol_out(i)], 1)
+
+    def eval(self, args: list) -> list:
+        f = float(args[1])
+        if np.isfinite(f) and (self.best is None or f < self.best[0]):
+            x = np.array(args[0]).ravel()
+            if self._feasible(x):
+                self.best = (f, x.copy(), self.iteration)
+        self.iteration += 1
+        return [0]
 
 
 @dataclass(frozen=True)
@@ -297,6 +345,11 @@ class DesignNLP:
         Centre roll when it is not a variable [rad].
     max_contact_angle : float
         The contact may run up the flange root to this angle [rad] (``design.max_contact_angle``).
+    max_gauge_widening : float, optional
+        Largest gauge widening per rail [mm] (``grinding.max_gauge_widening``): no traced wheel pose may come
+        within ``clearance`` of the stock rail's gauge face at that widening (:meth:`_gauge_rows`).
+    clearance : float
+        The splice's clearance under the wheels beyond the band [mm] (``CLEARANCE_FACTOR`` gap tolerances).
     """
 
     def __init__(
@@ -314,12 +367,15 @@ class DesignNLP:
         settings: NLPSettings,
         roll0: float = 0.0,
         max_contact_angle: float = 1.0,
+        max_gauge_widening: float | None = None,
+        clearance: float = 0.02,
     ) -> None:
         t_build = time.perf_counter()
         self.pair, self.settings = pair, settings
         self.y_end, self.reach = y_end, y_end + margin
         self.required = required
         self.roll_fixed = roll0
+        self.max_gauge_widening, self.clearance = max_gauge_widening, clearance
         self.geometry = DesignGeometry(pair)
         self.wheel_range: WheelRange = default_wheel_range(self.geometry, max_angle=max_contact_angle)
         start = self._start_trace(rrd, band, roll0)
@@ -401,7 +457,10 @@ class DesignNLP:
             "ipopt.nlp_scaling_method": "gradient-based",
         }
         nlp = {"x": x_all, "p": ca.vertcat(weights, eps), "f": f, "g": g}
-        if settings.hessian == "gauss-newton":
+        self._p_now = np.zeros(2 * len(TERMS))
+        self._best = BestIterate("best_iterate", self.lbx.size, lbg.size, 2 * len(TERMS), self._is_feasible)
+        opts["iteration_callback"] = self._best
+        if settings.hessian == "gauss-newton" and settings.method == "shooting":
             opts["hess_lag"] = self._hessian(x_all, ca.vertcat(weights, eps), f, g)
         self.solver = ca.nlpsol("design_nlp", "ipopt", nlp, opts)
         # a neighbour's optimum as the start: Ipopt takes its multipliers too and does not push x into the
@@ -417,6 +476,11 @@ class DesignNLP:
         self.build_time_s = time.perf_counter() - t_build
 
     # -- construction -------------------------------------------------------------------------------
+
+    def _is_feasible(self, x: np.ndarray) -> bool:
+        """Constraints met at ``x`` within 1e-6 (scaled rows; the NLP parameters of the current solve)."""
+        g = np.array(self.g_f(x, self._p_now)).ravel()
+        return bool(np.all(np.isfinite(g)) and np.all(g >= self.lbg - 1e-6) and np.all(g <= self.ubg + 1e-6))
 
     def _hessian(self, x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX) -> ca.Function:
         """Generalised Gauss-Newton Hessian of the Lagrangian, damped: ``σ (∇²f + d I) + Σ λ_i ∇²g_i``.
@@ -537,6 +601,8 @@ class DesignNLP:
             du = ui[:, 1:] - ui[:, :-1]
             area = area + ca.fabs(ca.mtimes(0.5 * (gi[:, 1:] + gi[:, :-1]), du.T))
         terms["f_removal"] = area
+        if self.max_gauge_widening is not None:
+            cons["gauge_widening"] = ks_block(self._gauge_rows(o, y, shift))
         rem = ca.vertcat(*removal_rows)
         # the pointwise conditions enter as one Kreisselmeier-Steinhauser minimum per block and side
         # (KS <= min, so the aggregate is conservative by at most log(n) / ρ): a few rows instead of
@@ -576,6 +642,38 @@ class DesignNLP:
         n_poses = len([k for k in range(0, y.size) if abs(y[k]) <= self.y_end + 1e-9])
         terms["f_conformity"] = ca.sumsqr(smooth_pos(-clearance, 1e-3)) / max(n_poses, 1)
         return terms, cons
+
+    def _gauge_rows(self, o, y, shift) -> list[ca.MX]:
+        """Gauge widening within its limit: the traced wheels clear the stock's gauge face at the limit.
+
+        ``rpo.design.pipeline.gauge_widening`` measures the new gauge point at the track's gauge depth below the
+        stock's top (canted frame). The splice cuts the gauge face back where a wheel of the traced range would
+        come within ``clearance`` of it, so the widening stays within ``W`` only if every flange-side pose
+        (``y_w >= 0`` for the left rail, ``<= 0`` for the right) keeps ``clearance`` above the point ``W``
+        field-ward of the stock's gauge point, the design lifted by the least-removal ``shift`` as in the
+        removal rows. A necessary condition (the splice's convex join may cut a little more); rows in 0.01 mm.
+        """
+        cs = contact_state(self.dae, self.geometry)
+        track = self.pair.track
+        cant = 0.0 if self.pair.placement == "assembled" else track.cant
+        c, sn = np.cos(cant), np.sin(cant)
+        rows = []
+        for side, sigma in zip(SIDES, (1.0, -1.0), strict=True):
+            yg, top = gauge_point(self.pair.rail(side), cant, track.gauge_depth)
+            yc, zc = yg - self.max_gauge_widening + GAUGE_MARGIN, top - track.gauge_depth
+            pu, pz = yc * c - zc * sn, yc * sn + zc * c
+            k = np.flatnonzero(sigma * y >= 0).tolist()
+            n = len(k)
+            gap = cs.gap[side].map(n)(
+                ca.DM.ones(1, n) * pu,
+                ca.DM.ones(1, n) * pz,
+                ca.DM(y[k]).T,
+                o["roll"][:, k],
+                o["z_w"][:, k] + shift,
+                ca.repmat(o["p_plus"], 1, n),
+            )
+            rows.append(((gap - self.clearance) / 0.01).T)
+        return rows
 
     def _clearance(self, o, y) -> ca.MX:
         s = self.settings
@@ -724,6 +822,8 @@ class DesignNLP:
             if warm is not None:
                 args.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
                 solver = self.solver_warm
+            self._p_now = args["p"]
+            self._best.reset()
             try:
                 with captured_stderr() as said:
                     sol = solver(**args)
@@ -741,12 +841,21 @@ class DesignNLP:
             x = np.array(sol["x"]).ravel()
             g = np.array(sol["g"]).ravel()
             viol = float(max(np.max(self.lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
+            best = self._best.best
+            kept = None
+            if best is not None and (viol > 1e-6 or float(sol["f"]) > best[0]):
+                # Ipopt ended infeasible or above its best feasible iterate (restoration phase): keep that one
+                x, kept = best[1], best[2]
+                g = np.array(self.g_f(x, args["p"])).ravel()
+                viol = float(max(np.max(self.lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
             attempts.append(
                 {
                     "radius": radius,
                     "status": st.get("return_status"),
                     "violation": viol,
                     "iterations": int(st.get("iter_count", -1)),
+                    "objective_end": float(sol["f"]),
+                    "best_iterate": kept,
                 }
             )
             if viol <= 1e-4:

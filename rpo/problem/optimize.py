@@ -17,6 +17,7 @@ import numpy as np
 
 from rpo.contact.sweep import ContactTable, contact_sweep
 from rpo.design.pipeline import rrd_error
+from rpo.design.splice import CLEARANCE_FACTOR
 from rpo.errors import SolveError
 from rpo.optimize.nlp import DesignNLP, NLPResult, NLPSettings
 from rpo.optimize.variables import bspline_start
@@ -111,6 +112,8 @@ def problem_nlp(lp: LoadedProblem, settings: NLPSettings | None = None) -> Probl
         settings,
         roll0=pr.design.roll0,
         max_contact_angle=pr.design.max_contact_angle,
+        max_gauge_widening=pr.grinding.max_gauge_widening,
+        clearance=CLEARANCE_FACTOR * pr.design.gap_tolerance,
     )
     return ProblemNLP(nlp, original, p_ref, time.perf_counter() - t0)
 

@@ -1,12 +1,19 @@
-"""The splice beyond the band ends: no step where the rope leaves the band, ramps as steep as the band's curving."""
+"""The splice beyond the band ends: no step where the rope leaves the band, ramps as steep as the band's curving,
+no corner where the wheels touch."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from rpo.design.splice import SPLICE_STEP, _build, _longest_ramps
+from rpo.contact.sweep import contact_sweep
+from rpo.design.splice import SPLICE_STEP, _build, _longest_ramps, rounding_radius
+from rpo.problem import load_problem
+from rpo.problem.run import solve
 from rpo.profiles.profile import Profile
+from rpo.stress import stress_sweep
 
 R = 10.0  # radius of the synthetic traced band [mm]
 
@@ -55,3 +62,54 @@ def test_longest_ramp_keeps_the_relative_curvature_of_the_band_end():
     # a conformal band end (kappa_rel <= 0) falls back on the wanted least relative curvature, or no bound
     assert _longest_ramps(_Trace(-1e-3, 0.1), "left", clear, bend=5e-4)["field"] == pytest.approx(np.sqrt(240.0))
     assert _longest_ramps(_Trace(-1e-3, 0.1), "left", clear, bend=0.0)["field"] == np.inf
+
+
+# -- the shipped flagship: no corner where its wheels touch, a grid-converged flange-root pressure -------------
+
+FLAGSHIP = Path(__file__).resolve().parents[1] / "problems" / "lma_cn60_worn.yaml"
+#: BEM p_max of the worn CN60 rails at 83.4 kN, grid-converged (tests/test_peak_pressure.py: 6638 / 6627 MPa)
+WORN_P_MAX = 6638.0
+
+
+@pytest.fixture(scope="module")
+def flagship():
+    lp = load_problem(FLAGSHIP)
+    return lp, solve(lp, progress=lambda _: None)
+
+
+def test_flagship_rails_have_no_corner_sharper_than_the_rounding_radius(flagship):
+    lp, run = flagship
+    t = run.verification.table
+    inside = np.abs(t.y_w) <= lp.problem.design.y_end + 1e-9
+    for side, sr in run.design.rails.items():
+        radius = rounding_radius(run.design.trace, side)
+        # 0.8 x the traced gauge corner (R5.8 at the end of the traced range): a corner of a few mm, not an edge
+        assert 4.0 < radius < 5.0
+        # where the wheels of the design range touch, under the service load: every contact point +- half the
+        # widest loaded patch (10.5 mm at 83.4 kN); the spline of the written rail, 0.01 mm apart
+        half = 0.5 * max(np.nanmax(getattr(lt, f"patch_width_{side}")[inside]) for lt in run.loaded.values())
+        yr = getattr(t, f"y_rail_{side}")[inside]
+        y = np.arange(yr.min() - half, yr.max() + half, 0.01)
+        assert np.max(np.abs(sr.profile.curvature(y))) <= 1.0 / radius
+        # anywhere on the rail: the samples' turning per chord length stays within the rounding's own convex bound
+        # (the corners where the ground head meets the stock were R1-R2.5 before the rounding); on an arc of R the
+        # chords overstate the curvature by (Δ/2) / sin(Δ/2) - 1 < 1e-3 at these spacings: 1 %
+        p = sr.profile
+        theta = np.arctan2(np.diff(p.z), np.diff(p.y))
+        ds = np.hypot(np.diff(p.y), np.diff(p.z))
+        assert np.min(np.diff(theta) / (0.5 * (ds[1:] + ds[:-1]))) > -1.01 / radius
+
+
+def test_flagship_flange_root_pressure_is_grid_converged_and_below_the_worn_rail(flagship):
+    # the largest BEM p_max over the design range is at |y_w| = 11.9 mm on the flange root (measured 4485 MPa
+    # at 0.2 mm cells over y_w = -12 ... 12, 4483 at 0.1, 4485 at 0.05 mm); before the splice fix an 8 µm step
+    # at the end of the traced gauge corner gave 4956 / 6024 / 8153 MPa at 0.2 / 0.1 / 0.05 mm for y_w = -12
+    lp, run = flagship
+    table = contact_sweep(run.design.new_pair(), np.array([-12.0, -11.9]))
+    p = {}
+    for grid in (0.2, 0.1):
+        df = stress_sweep(table, load=lp.problem.verify.load, models=("kp", "bem"), grid=grid).to_dataframe()
+        p[grid] = df[(df.side == "right") & (df.contact == 0)].p_max_bem.to_numpy(float)
+    # converged: the halved cells move it by < 2 % (measured 0.2 %); the issue's goal: >= 10 % below the worn rail
+    np.testing.assert_allclose(p[0.1], p[0.2], rtol=0.02)
+    assert np.max(p[0.1]) < 0.9 * WORN_P_MAX

@@ -34,6 +34,7 @@ from rpo.contact.pair import wheelset_to_track
 from rpo.contact.sweep import MIN_SEPARATION
 from rpo.design.integrate import DesignTrace
 from rpo.design.kinematics import DesignGeometry
+from rpo.design.rounding import open_head
 from rpo.errors import SolveError
 from rpo.profiles.profile import Profile, Side
 from rpo.track import RailPlacement
@@ -50,6 +51,7 @@ __all__ = [
     "convexity_check",
     "concave_intervals",
     "wheel_envelope",
+    "rounding_radius",
     "TRANSITIONS",
     "BLEND",
 ]
@@ -72,6 +74,12 @@ CONCAVE_TOLERANCE = 1e-4
 CLEARANCE_FACTOR = 2.0
 #: wheel sampling of the clearance check [mm]
 CLEARANCE_STEP = 0.1
+#: convex corners of the spliced rail are rounded to this fraction of the sharpest arc it should keep (the traced
+#: band's, or a new head's): below 1 so that those arcs are left as they are (sampled, the band's turns a few %
+#: faster than the DAE's κ_r at its ends; a stock R13 sampled on steep parts reads R11.4 on the worn CN60)
+ROUND_FRACTION = 0.8
+#: the sharpest convex arc of new 60E1 and CN60 heads (their gauge corner) [mm]
+HEAD_CORNER_RADIUS = 13.0
 
 
 @dataclass(frozen=True)
@@ -391,6 +399,22 @@ def _longest_ramps(trace: DesignTrace, side: Side, clear: float, bend: float) ->
     return out
 
 
+def rounding_radius(trace: DesignTrace, side: Side) -> float:
+    """Radius to which the spliced rail's convex corners are rounded [mm].
+
+    ``ROUND_FRACTION`` times the sharpest radius ``1 / max |κ_r|`` of the traced band, or of a new head's
+    gauge corner (``HEAD_CORNER_RADIUS``) if that is sharper: no corner beyond the band is sharper than the
+    band's own gauge corner (which the wheels' loaded patches already cover), and neither the band nor the
+    stock's own arcs are touched (a larger radius would also reach down the gauge face to the gauge point).
+    Against a concave wheel throat of radius ``R_t`` the traced corner is already sharper than ``R_t``
+    (docs/inverse_design.md §11), so the rounding is too: the contact stays non-conformal.
+    """
+    k = np.abs(trace.data[f"kappa_rail_{side}"])
+    k = k[np.isfinite(k)]
+    sharpest = 1.0 / float(np.max(k)) if k.size and np.max(k) > 0.0 else np.inf
+    return float(ROUND_FRACTION * min(sharpest, HEAD_CORNER_RADIUS))
+
+
 def _candidates(lengths: tuple[float, ...], longest: float) -> list[float]:
     """The ramp lengths of ``lengths`` below ``longest``, and ``longest`` itself when within their range [mm]."""
     below = [v for v in lengths if v < longest]
@@ -400,12 +424,21 @@ def _candidates(lengths: tuple[float, ...], longest: float) -> list[float]:
 
 
 def _build(
-    u, z, stock: Profile, envelope: np.ndarray, yy: np.ndarray, ramps: tuple[float, float], clear: float, bend: float
+    u,
+    z,
+    stock: Profile,
+    envelope: np.ndarray,
+    yy: np.ndarray,
+    ramps: tuple[float, float],
+    clear: float,
+    bend: float,
+    radius: float | None = None,
 ):
-    """New rail on ``yy``: the band; beyond it the highest concave curve under the lowered wheel envelope; the stock.
+    """New rail on ``yy``: the band; beyond it the highest concave curve under the lowered wheel envelope; the stock;
+    then every convex corner sharper than ``radius`` rounded to it (:func:`rpo.design.rounding.open_head`).
 
     ``ramps`` = (field, gauge) lengths over which the clearance under the wheel envelope grows from 0 to
-    ``clear`` (:func:`_ramp`) [mm].
+    ``clear`` (:func:`_ramp`) [mm]; ``radius`` [mm], ``None``: no rounding.
     """
     band = CubicSpline(u, z)
     ua, ub = float(u[0]), float(u[-1])
@@ -422,7 +455,10 @@ def _build(
     E[hi] = _rope(float(band(b)), float(band(b, 1)), c_hi, SPLICE_STEP, bend)
     c_lo = (ceiling[lo] - clear * _ramp((ua - yy[lo]) / ramps[0]))[::-1]
     E[lo] = _rope(float(band(a)), -float(band(a, 1)), c_lo, SPLICE_STEP, bend)[::-1]
-    return _smooth_min(E, f), f
+    znew = _smooth_min(E, f)
+    if radius is not None:
+        znew = open_head(yy, znew, CubicSpline(yy, znew)(yy, 1), radius)
+    return znew, f
 
 
 def second_contacts(
@@ -541,9 +577,10 @@ def splice_rail(
     beyond = (yy < ua) | (yy > ub)
     envelope[beyond] = wheel_envelope(trace, side, geometry, yy[beyond])
     clear = CLEARANCE_FACTOR * gap_tolerance
+    radius = rounding_radius(trace, side)
 
     def assess(ramps: tuple[float, float], end: str):
-        znew, f = _build(u, z, stock, envelope, yy, ramps, clear, bend)
+        znew, f = _build(u, z, stock, envelope, yy, ramps, clear, bend, radius)
         g = f - znew
         where = yy < ua if end == "field" else yy > ub
         curv = _second_difference(znew, SPLICE_STEP)
@@ -578,7 +615,7 @@ def splice_rail(
                 f"{side} rail, {end} side: no clearance ramp of {', '.join(f'{v:g}' for v in lengths)} mm "
                 f"meets every requirement; kept {best[1]:g} mm: " + "; ".join(why)
             )
-    znew, f = _build(u, z, stock, envelope, yy, (chosen["field"], chosen["gauge"]), clear, bend)
+    znew, f = _build(u, z, stock, envelope, yy, (chosen["field"], chosen["gauge"]), clear, bend, radius)
     g = f - znew
     ally, allz, changed = _merge(stock, yy, znew, g)
     profile = stock.with_points(

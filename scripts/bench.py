@@ -108,6 +108,7 @@ def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
     import casadi as ca
 
     from rpo.optimize.objectives import TERMS
+    from rpo.problem import load_problem
     from rpo.problem.optimize import problem_nlp, settings_of
     from rpo.problem.pareto import goal_epsilon, peak_pressure, sweep_points, verify_optimum
     from rpo.problem.run import solve
@@ -118,6 +119,11 @@ def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
     # a goal-constrained point, as rpo pareto runs it (the bound from the problem's own design)
     own = solve(flagship, progress=lambda *_: None).summary["rrd_error_pct"]
     point = sweep_points(flagship, goal_epsilon(flagship, own))[12]
+    # the start rpo optimize used to fail from: the band centre moved from 8.5 to 4 mm (issue 9)
+    text = flagship.path.read_text().replace("../rpo/data", str(flagship.path.parent.parent / "rpo" / "data"))
+    centre4 = _TMP / "lma_cn60_worn_centre4.yaml"
+    centre4.write_text(text.replace("    centre: 8.5\n", "    centre: 4.0\n"))
+    nlp4 = problem_nlp(load_problem(centre4)).nlp
     x = nlp.x_start()
     xs = ca.MX.sym("x", x.size)
     pv = np.concatenate([nlp.weights_vector(nlp.settings.weights), np.full(len(TERMS), 1e6)])
@@ -132,10 +138,20 @@ def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
             f"one constraint Jacobian of the flagship NLP ({nlp.n_w} variables, IDAS forward sensitivities "
             "on both branches, idas_tol from the problem)",
         ),
+        "optimize_screen_flagship": (
+            lambda: nlp.screen(pv, nlp.settings.screening),
+            f"the screening stage of the flagship NLP: {nlp.settings.screening} scrambled Sobol candidates of the "
+            "band parameters, objective and constraints without derivatives (one IDAS trace per branch each)",
+        ),
         "optimize_nlp_flagship": (
             lambda: nlp.solve(),
-            f"one Ipopt solve of the flagship NLP from the shipped start (max_iter {nlp.settings.max_iter}; "
-            "the trace's IDAS Jacobian shared by grad_f and jac_g)",
+            f"one rpo optimize NLP of the flagship from the shipped start: screening, then Ipopt with the "
+            f"Gauss-Newton Hessian (max_iter {nlp.settings.max_iter}; the trace's IDAS Jacobian shared by grad_f, "
+            "jac_g and the Hessian)",
+        ),
+        "optimize_nlp_flagship_centre4": (
+            lambda: nlp4.solve(),
+            "the same from the flagship with band centre 4 mm (the failing start of issue 9)",
         ),
         "pareto_point_flagship": (
             lambda: verify_optimum(flagship, point_nlp.solve(point.weights, point.epsilon)),

@@ -429,6 +429,8 @@ class DesignNLP:
         if eq.numel():
             cons["transcription"] = (eq, 0.0, 0.0)
         g = ca.vertcat(*[v[0] for v in cons.values()])
+        #: constraint block of each row of g (names of the KS blocks, e.g. "gauge_widening"), for failure reports
+        self.row_blocks = [name for name, v in cons.items() for _ in range(v[0].numel())]
         lbg = np.concatenate([np.broadcast_to(np.asarray(v[1], float), (v[0].numel(),)) for v in cons.values()])
         ubg = np.concatenate([np.broadcast_to(np.asarray(v[2], float), (v[0].numel(),)) for v in cons.values()])
         self.lbg, self.ubg = lbg, ubg
@@ -813,6 +815,7 @@ class DesignNLP:
         if warm is None and self.settings.screening > 0 and self.settings.method == "shooting":
             x0, screening = self.screen(np.concatenate([wv, ev]), self.settings.screening)
         t0 = time.perf_counter()
+        n_jac = len(self._trace.jacobian_seconds) if self._trace is not None else 0
         attempts = []
         # a trust region around the start: if Ipopt ends infeasible, solve again in a box shrunk 4 times
         for radius in TRUST_RADII if trust_region else TRUST_RADII[:1]:
@@ -884,6 +887,20 @@ class DesignNLP:
             if k in st
         }
         stats["attempts"] = attempts
+        # the constraint blocks violated at the end point, worst first (scaled rows, as Ipopt sees them)
+        short = np.maximum(self.lbg - g, g - self.ubg)
+        bad = [(self.row_blocks[i], float(short[i])) for i in np.argsort(-short) if short[i] > 1e-6]
+        stats["violated_blocks"] = {}
+        for name, v in bad:
+            stats["violated_blocks"].setdefault(name, v)
+        if self._trace is not None:
+            sec = np.array(self._trace.jacobian_seconds[n_jac:])
+            stats["trace_jacobian"] = {
+                "evaluations": int(sec.size),
+                "total_s": float(sec.sum()),
+                "max_s": float(sec.max(initial=0.0)),
+                "median_s": float(np.median(sec)) if sec.size else 0.0,
+            }
         # what IDAS/CasADi printed while Ipopt ran (failed trial points of the line search); kept, not printed
         stats["solver_messages"] = messages[-6:]
         ok = bool(st.get("success", False)) or st.get("return_status") in (

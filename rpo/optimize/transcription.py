@@ -25,6 +25,7 @@ geometry, exactly as :func:`rpo.design.integrate.trace_design` does it.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Literal
 
@@ -293,6 +294,7 @@ class _LastJacobian(ca.Callback):
         self._key: bytes | None = None
         self._value: list = []
         self.evaluations = 0
+        self.seconds: list[float] = []
         self.error = ""
         self.construct(name, {})
 
@@ -312,7 +314,9 @@ class _LastJacobian(ca.Callback):
         # the other inputs are the nominal outputs, functions of the first one: the first is the key
         key = np.asarray(args[0], dtype=float).tobytes()
         if key != self._key:
+            t0 = time.perf_counter()
             self._value = _call_or_nan(self._jacobian, args, self)
+            self.seconds.append(time.perf_counter() - t0)
             self._key = key
             self.evaluations += 1
         return self._value
@@ -377,6 +381,11 @@ class SharedJacobian(ca.Callback):
         if self._jac is None:
             self._jac = _LastJacobian(name, self._fun.jacobian())
         return self._jac
+
+    @property
+    def jacobian_seconds(self) -> list[float]:
+        """Wall time of each evaluation of the trace's Jacobian (IDAS forward sensitivities) [s]."""
+        return list(self._jac.seconds) if self._jac is not None else []
 
     @property
     def jacobian_evaluations(self) -> int:

@@ -128,11 +128,16 @@ def accept(result: NLPResult) -> None:
     """
     said = result.stats.get("solver_messages", [])
     if result.max_violation > 1e-4:
+        blocks = result.stats.get("violated_blocks", {})
+        worst = ", ".join(f"{k} by {v:.3g}" for k, v in list(blocks.items())[:3])
         raise SolveError(
             "NLP",
             f"Ipopt ended with status {result.status} after {result.iterations} iterations at an infeasible "
-            f"point (largest constraint violation {result.max_violation:.3g}); no design is written"
-            + (f" (IDAS/CasADi said: {result.stats['solver_messages'][-1][:200]})" if said else ""),
+            f"point (largest constraint violation {result.max_violation:.3g}"
+            + (f"; violated: {worst} (scaled rows, docs/optimization.md §4)" if worst else "")
+            + ")"
+            + (f" (IDAS/CasADi said: {result.stats['solver_messages'][-1][:200]})" if said else "")
+            + "; no design is written",
         )
 
 

@@ -47,6 +47,9 @@ __all__ = [
 
 Method = Literal["shooting", "collocation"]
 
+#: the centre of a branch is evaluated at ``y_w = σ CENTRE_SIDE`` [mm]: its one-sided limit
+CENTRE_SIDE = 1e-9
+
 
 @dataclass(frozen=True)
 class BranchTrace:
@@ -94,12 +97,30 @@ class SymbolicTrace:
     equalities: ca.MX
 
 
-def centre_parameters(dae: DesignDAE, dv: DesignVariables, w: ca.MX, z0_guess: np.ndarray, roll_fixed: float):
+def _centre_geometry(dae: DesignDAE, names: tuple[str, ...]) -> ca.Function:
+    """``(x, z, p) ->`` the geometry outputs ``names`` at ``y_w = 0`` only.
+
+    A Function of just these outputs: the full geometry Function's curvature of a follow band's followed rail
+    is infinite at ``y_w = 0`` (that contact is stopped there), and a reverse-mode sweep through the whole
+    Function multiplies it by zero seeds, turning the derivatives of every output into NaN.
+    """
+    x, z, p = ca.SX.sym("x", dae.nx), ca.SX.sym("z", dae.nz), ca.SX.sym("p", dae.layout.size)
+    out = dae.geometry(0.0, x, z, p)
+    return ca.Function("design_centre_geometry", [x, z, p], [out[GEOMETRY_OUTPUTS.index(n)] for n in names])
+
+
+def centre_parameters(
+    dae: DesignDAE, dv: DesignVariables, w: ca.MX, z0_guess: np.ndarray, roll_fixed: float, z0: ca.MX | None = None
+):
     """Centre state and the parameter vectors of both branches, symbolic in ``w``.
+
+    ``z0``: the centre's algebraic states as NLP variables (collocation; their consistency ``alg0 = 0`` is
+    then the returned residual); by default they come from the DAE's Newton rootfinder ``DesignDAE.init``.
 
     Returns
     -------
-    x0, z0, p_plus, p_minus : ca.MX
+    x0, z0, p_plus, p_minus, residual : ca.MX
+        ``residual`` is empty unless ``z0`` was given.
     """
     lay = dae.layout
     roll0 = dv.roll0(w, roll_fixed)
@@ -117,13 +138,16 @@ def centre_parameters(dae: DesignDAE, dv: DesignVariables, w: ca.MX, z0_guess: n
         else:
             parts.append(ca.MX(dv.p_start[sl]))
     p0 = ca.vertcat(*parts)
-    z0 = dae.init(ca.MX(z0_guess), x0, p0)
-    centre = dae.geometry(0.0, x0, z0, p0)
+    if z0 is None:
+        z0, residual = dae.init(ca.MX(z0_guess), x0, p0), ca.MX(0, 1)
+    else:
+        residual = dae.init_residual(z0, x0, p0)
     sub = {"u_right0": "y_rail_right", "r_left0": "r_left", "r_right0": "r_right"}
+    centre = dict(zip(sub.values(), _centre_geometry(dae, tuple(sub.values()))(x0, z0, p0), strict=True))
     parts_plus, parts_minus = [], []
     for name, sl in lay.groups.items():
         if name in sub:
-            val = centre[GEOMETRY_OUTPUTS.index(sub[name])]
+            val = centre[sub[name]]
         else:
             val = p0[sl]
         parts_plus.append(val)
@@ -133,12 +157,20 @@ def centre_parameters(dae: DesignDAE, dv: DesignVariables, w: ca.MX, z0_guess: n
             parts_minus.append(ca.MX(0.0))
         else:
             parts_minus.append(val)
-    return x0, z0, ca.vertcat(*parts_plus), ca.vertcat(*parts_minus)
+    return x0, z0, ca.vertcat(*parts_plus), ca.vertcat(*parts_minus), residual
 
 
-def _branch(dae: DesignDAE, y_w: np.ndarray, x: ca.MX, z: ca.MX, p: ca.MX) -> BranchTrace:
+def _branch(dae: DesignDAE, sigma: float, y_w: np.ndarray, x: ca.MX, z: ca.MX, p: ca.MX) -> BranchTrace:
+    """The geometry outputs of one branch on its grid ``y_w`` (centre first).
+
+    The centre column is evaluated at its one-sided limit ``σ CENTRE_SIDE``: at ``y_w = 0`` exactly
+    CasADi's ``d|y_w|/dy_w = 0`` stops a follow band's followed contact, so that rail's curvature output
+    is infinite there; a reverse-mode sweep (collocation's Jacobian) multiplies that by zero seeds and
+    turns every derivative of the column into NaN.
+    """
     n = y_w.size
-    out = dae.geometry.map(n)(ca.DM(y_w).T, x, z, ca.repmat(p, 1, n))
+    y_geo = np.where(y_w == 0.0, sigma * CENTRE_SIDE, y_w)
+    out = dae.geometry.map(n)(ca.DM(y_geo).T, x, z, ca.repmat(p, 1, n))
     return BranchTrace(y_w, x, z, p, dict(zip(GEOMETRY_OUTPUTS, out, strict=True)))
 
 
@@ -203,7 +235,7 @@ def shooting_trace(
     is therefore wrapped with reverse mode disabled, so every derivative CasADi
     forms goes through forward sensitivities.
     """
-    x0, z0, p_plus, p_minus = centre_parameters(dae, dv, w, z0_guess, roll_fixed)
+    x0, z0, p_plus, p_minus, _ = centre_parameters(dae, dv, w, z0_guess, roll_fixed)
     n = t_grid.size
     F = idas_integrator(dae, t_grid, tol)
     root = algebraic_root(dae).map(n)
@@ -216,7 +248,7 @@ def shooting_trace(
         zf = root(zf, ca.DM(y).T, xf, ca.repmat(p, 1, n))
         X = ca.horzcat(x0, xf)
         Z = ca.horzcat(z0, zf)
-        branches.append(_branch(dae, sigma * np.concatenate([[0.0], t_grid]), X, Z, p))
+        branches.append(_branch(dae, sigma, sigma * np.concatenate([[0.0], t_grid]), X, Z, p))
     empty = np.zeros(0)
     return SymbolicTrace(branches[0], branches[1], ca.MX(0, 1), empty, empty, empty, ca.MX(0, 1))
 
@@ -236,10 +268,17 @@ def collocation_trace(
     ----------
     start : (x_plus, z_plus, x_minus, z_minus)
         Node states of a start trace on ``t_grid`` (without the centre), e.g. from IDAS.
+
+    Notes
+    -----
+    The centre's algebraic states are node variables too (their consistency an equality), so that the
+    whole NLP is a graph of SX Functions: Ipopt can use its exact Hessian on the expanded graph (no
+    rootfinder, no integrator in it).
     """
-    x0, z0, p_plus, p_minus = centre_parameters(dae, dv, w, z0_guess, roll_fixed)
+    Z0 = ca.MX.sym("z_centre", dae.nz)
+    x0, z0, p_plus, p_minus, centre_residual = centre_parameters(dae, dv, w, z0_guess, roll_fixed, z0=Z0)
     nx, nz, n = dae.nx, dae.nz, t_grid.size
-    ws, starts, eqs, branches = [], [], [], []
+    ws, starts, eqs, branches = [Z0], [np.asarray(z0_guess, dtype=float).ravel()], [centre_residual], []
     t_all = np.concatenate([[0.0], t_grid])
     h = np.diff(t_all)
     res = dae.residual.map(n + 1)
@@ -257,7 +296,7 @@ def collocation_trace(
         f = sigma * rhs
         eqs.append(ca.vec(X[:, 1:] - X[:, :-1] - 0.5 * ca.repmat(ca.DM(h).T, nx, 1) * (f[:, 1:] + f[:, :-1])))
         eqs.append(ca.vec(alg[:, 1:]))
-        branches.append(_branch(dae, y, X, Z, p))
+        branches.append(_branch(dae, sigma, y, X, Z, p))
     extra = ca.vertcat(*ws)
     s = np.concatenate(starts)
     return SymbolicTrace(

@@ -288,7 +288,10 @@ def test_conicity_lies_between_half_the_extreme_slopes(data: tuple, centre: str)
     # amplitude falls on a node: its arcsin(y/a) at y/a -> 1 is conditioned like sqrt(eps) ~ 1.5e-8, so
     # 1e-7 there (Hypothesis found such a case below a/2 by more than 1e-9).  Mirroring must not change anything.
     y, d, slopes = data
-    a = np.linspace(0.5 * min(-y[0], y[-1]), 0.5 * (y[-1] - y[0]), 12)  # the first one always fits
+    # the first amplitude always fits: its window reaches to within 1e-9 (relative) of the nearer end (exactly
+    # to it, the zero y0 found one rounding unit off the node decides whether the window fits: Hypothesis
+    # found y0 = -1.1e-16 with the window ending on y[0], finite one way and NaN mirrored)
+    a = np.linspace(0.5 * (1 - 1e-9) * min(-y[0], y[-1]), 0.5 * (y[-1] - y[0]), 12)
     lo, hi = 0.5 * slopes.min(), 0.5 * slopes.max()
     for m in ("klingel", "regression", "harmonic"):
         kw = {} if m == "klingel" else {"centre": centre}

@@ -22,7 +22,8 @@ plus disks on a fine uniform grid of centre abscissae, each lowered until it
 lies under every sample within ``R`` (the erosion); the result at each sample
 is the highest point over the disks that reach it (the dilation). Where the
 disk tangent at a sample fits, that sample is returned exactly (not merely
-within a discretisation error), so the rounding changes nothing but the corners.
+within a discretisation error), so the rounding changes nothing but the corners,
+and only the samples whose tangent disk is blocked are computed.
 """
 
 from __future__ import annotations
@@ -97,14 +98,31 @@ def open_head(y: np.ndarray, z: np.ndarray, slope: np.ndarray, radius: float) ->
         raise ValueError(f"rounding radius must be > 0 mm, got {radius}")
     k = 1.0 / np.sqrt(1.0 + slope * slope)
     tangent = y + radius * slope * k  # centre abscissae of the disks tangent at each sample
+    wt = _erode(y, z, tangent, radius)
+    d = y - tangent
+    # the erosion's own term for the sample itself, in the same floating-point operations: a tangent disk that
+    # fits has exactly this height, one held lower by another sample is blocked
+    blocked = wt < z - np.sqrt(np.maximum(radius * radius - d * d, 0.0))
+    out = z.copy()
+    if not blocked.any():
+        return out
+    yb = y[blocked]
+
+    def near(x: np.ndarray) -> np.ndarray:  # within radius of a blocked sample: the disks that can reach one
+        i = np.clip(np.searchsorted(yb, x), 1, yb.size)
+        return np.minimum(np.abs(x - yb[i - 1]), np.abs(x - yb[np.minimum(i, yb.size - 1)])) <= radius
+
     h = float(np.min(np.diff(y))) * CENTRE_STEP
-    fill = np.arange(y[0] - radius, y[-1] + radius + h, h)
+    fill = np.arange(yb[0] - radius, yb[-1] + radius + h, h)
+    fill = fill[near(fill)]
     wf = _erode(y, z, fill, radius)
-    c = np.concatenate([tangent, fill, _peaks(y, z, fill, wf, radius)])
-    w = np.concatenate([_erode(y, z, tangent, radius), wf, np.empty(c.size - tangent.size - fill.size)])
-    w[tangent.size + fill.size :] = _erode(y, z, c[tangent.size + fill.size :], radius)
+    peaks = _peaks(y, z, fill, wf, radius)
+    keep = near(tangent) & np.isfinite(wt)
+    c = np.concatenate([tangent[keep], fill, peaks])
+    w = np.concatenate([wt[keep], wf, _erode(y, z, peaks, radius)])
     ok = np.isfinite(w)
-    return np.minimum(_dilate(y, c[ok], w[ok], radius), z)
+    out[blocked] = np.minimum(_dilate(yb, c[ok], w[ok], radius), z[blocked])
+    return out
 
 
 def _peaks(y: np.ndarray, z: np.ndarray, c: np.ndarray, w: np.ndarray, radius: float) -> np.ndarray:

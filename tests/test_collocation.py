@@ -52,3 +52,44 @@ def test_collocation_jacobian_is_finite_and_matches_central_differences(nlps):
     )
     scale = np.maximum(1.0, np.abs(fd))
     assert np.max(np.abs(jac[:, : nlp.n_w] - fd) / scale) < 5e-5
+
+
+#: a reduced problem with an interior optimum: the band's centre and rate free, ΔR* and the knee fixed,
+#: contact stress + removal + conformity traded (docs/optimization.md, "Shooting and collocation")
+REDUCED = """
+optimize:
+  weights: {f_rrd: 0.0, f_conicity: 0.0, f_stress: 1.0, f_removal: 1.0, f_conformity: 1.0}
+  bounds: {conicity: [0.065, 0.065], onset: [3.0, 3.0], delta_r_end: [2.5, 2.5], delta_r_end_negative: [2.5, 2.5],
+           rate_end: [0.03, 0.03], knee: [1.0, 1.0], knee_width: [1.5, 1.5]}
+  step: 0.25
+  max_iter: 300
+"""
+
+
+@pytest.mark.slow
+def test_collocation_optimum_is_an_optimum_of_the_shooting_nlp(tmp_path):
+    text = PROBLEM.read_text().replace("../rpo/data", str(ROOT / "rpo" / "data"))
+    text = text.replace("    centre: 8.5", "    centre: 6.0")  # a start 0.6 mm off the optimum
+    path = tmp_path / "reduced.yaml"
+    path.write_text(text + REDUCED)
+    lp = load_problem(path)
+    col = problem_nlp(lp, settings_of(lp, method="collocation")).nlp
+    sho = problem_nlp(lp, settings_of(lp, method="shooting", idas_tol=1e-10)).nlp
+
+    def objective(t):
+        return t["f_stress"] + t["f_removal"] / 10.0 + t["f_conformity"]
+
+    r = col.solve()
+    assert r.success
+    w = np.array([r.values[n] for n in sho.variables.names]) / sho.variables.scale
+    own, by_idas, start = (
+        objective(r.terms),
+        objective(sho.evaluate_terms(w)),
+        objective(sho.evaluate_terms(sho.x_start())),
+    )
+    # the same design evaluated through IDAS: the trapezoidal rule on 0.25 mm nodes is second order
+    # (measured 1.200304 against 1.200653: 0.03 %)
+    assert abs(own - by_idas) < 1e-3 * by_idas
+    # the start (band centre 6.0) is 8.5 % above it (1.3033 -> 1.2007 measured); shooting from the same start
+    # stopped at 1.2034 after 400 iterations at Ipopt tol 1e-7 (the valley is flat along the centre)
+    assert by_idas < start - 0.02

@@ -453,7 +453,10 @@ class DesignNLP:
             "ipopt.print_level": settings.print_level,
             "ipopt.sb": "yes",
             "print_time": False,
-            **HESSIAN_OPTIONS[settings.hessian],
+            # collocation: L-BFGS — the exact Hessian of its MX graph (second derivatives of the DAE residual at
+            # every node) took > 15 min for one solve on lma_cn60_worn_tread at 0.25 mm nodes, and expanding the
+            # graph to SX ran out of 24 GiB; L-BFGS solves it in ~30 s (docs/optimization.md §2)
+            **HESSIAN_OPTIONS[settings.hessian if settings.method == "shooting" else "limited-memory"],
             "ipopt.mu_strategy": "monotone",
             "ipopt.mu_init": 1e-4,
             "ipopt.nlp_scaling_method": "gradient-based",

@@ -77,3 +77,16 @@ def test_bad_radius_is_refused():
     y = np.arange(0.0, 1.0, H)
     with pytest.raises(ValueError, match="radius"):
         open_head(y, y, np.ones_like(y), 0.0)
+
+
+def test_a_near_vertical_sample_stays_finite_and_bad_input_is_refused():
+    # a slope of 1e9 puts the tangent disk's centre a radius away to within rounding: the blocked sample must
+    # still be reached by its own disk (no -inf), and NaN heights are refused rather than spread
+    y = np.arange(-2.0, 2.0 + H / 2, H)
+    z = -0.5 * np.abs(y)
+    s = -0.5 * np.sign(y)
+    s[y.size // 2] = 1e9
+    out = open_head(y, z, s, R)
+    assert np.all(np.isfinite(out)) and np.all(out <= z)
+    with pytest.raises(ValueError, match="finite"):
+        open_head(y, np.where(y > 1.0, np.nan, z), s, R)

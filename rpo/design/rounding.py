@@ -96,6 +96,8 @@ def open_head(y: np.ndarray, z: np.ndarray, slope: np.ndarray, radius: float) ->
     y, z, slope = (np.asarray(a, dtype=float) for a in (y, z, slope))
     if not radius > 0.0:
         raise ValueError(f"rounding radius must be > 0 mm, got {radius}")
+    if not (np.all(np.isfinite(z)) and np.all(np.isfinite(slope)) and np.all(np.diff(y) > 0.0)):
+        raise ValueError("rounding needs finite heights and slopes at increasing positions")
     k = 1.0 / np.sqrt(1.0 + slope * slope)
     tangent = y + radius * slope * k  # centre abscissae of the disks tangent at each sample
     wt = _erode(y, z, tangent, radius)
@@ -121,7 +123,10 @@ def open_head(y: np.ndarray, z: np.ndarray, slope: np.ndarray, radius: float) ->
     c = np.concatenate([tangent[keep], fill, peaks])
     w = np.concatenate([wt[keep], wf, _erode(y, z, peaks, radius)])
     ok = np.isfinite(w)
-    out[blocked] = np.minimum(_dilate(yb, c[ok], w[ok], radius), z[blocked])
+    # each blocked sample is reached at least by its own (lowered) tangent disk, whatever the floating-point
+    # rounding of |d| <= radius in the dilation
+    own = wt[blocked] + np.sqrt(np.maximum(radius * radius - d[blocked] ** 2, 0.0))
+    out[blocked] = np.minimum(np.maximum(_dilate(yb, c[ok], w[ok], radius), own), z[blocked])
     return out
 
 

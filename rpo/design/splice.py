@@ -446,6 +446,9 @@ def _build(
     ceiling = np.where(np.isfinite(envelope), envelope, f + 1.0)
     E = np.empty_like(yy)
     mid = (yy >= ua) & (yy <= ub)
+    if not mid.any():
+        msg = f"the designed band [{ua:.3f}, {ub:.3f}] mm holds no point of the {SPLICE_STEP} mm splice grid"
+        raise SolveError("splice", msg)
     E[mid] = band(yy[mid])
     hi, lo = yy > ub, yy < ua
     # each rope starts at the band's last grid point, one full step before its first own point (a start at the
@@ -456,6 +459,10 @@ def _build(
     c_lo = (ceiling[lo] - clear * _ramp((ua - yy[lo]) / ramps[0]))[::-1]
     E[lo] = _rope(float(band(a)), -float(band(a, 1)), c_lo, SPLICE_STEP, bend)[::-1]
     znew = _smooth_min(E, f)
+    if not np.all(np.isfinite(znew)):
+        k = int(np.argmin(np.isfinite(znew)))
+        msg = f"the spliced rail is not finite at y = {yy[k]:.2f} mm (band [{ua:.2f}, {ub:.2f}] mm)"
+        raise SolveError("splice", msg)
     if radius is not None:
         znew = open_head(yy, znew, CubicSpline(yy, znew)(yy, 1), radius)
     return znew, f

@@ -10,7 +10,13 @@ import pytest
 from rpo.optimize.nlp import WarmStart
 from rpo.optimize.pareto import ParetoSet
 from rpo.problem import load_problem
-from rpo.problem.pareto import CONICITY_EPSILON, choose_knee, epsilon_chains, goal_epsilon, sweep_points
+from rpo.problem.pareto import (
+    CONICITY_EPSILON,
+    choose_knee,
+    epsilon_chains,
+    goal_epsilon,
+    sweep_points,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 FLAGSHIP = ROOT / "problems" / "lma_cn60_worn.yaml"
@@ -54,14 +60,20 @@ def test_every_sweep_point_carries_the_goal_bounds(tmp_path):
     rng = np.random.default_rng(1)
     warm = WarmStart(np.zeros(3), np.zeros(2), np.zeros(3))
     results = [({"f_rrd": 0.1, "f_stress": s, "f_removal": r}, None, warm) for s, r in rng.random((6, 2)) + 1]
+    front = [r for r, _, _ in results]
     results.append(({"f_rrd": np.nan, "f_stress": 9.0, "f_removal": 9.0}, None, None))  # a failed point: ignored
+    # a verified but dominated outlier (more stress and more removal than any other): it must not stretch the
+    # ε range beyond the weighted points' own front
+    results.append(({"f_rrd": 0.1, "f_stress": 5.0, "f_removal": 50.0}, None, warm))
     groups, starts = epsilon_chains(lp, results, 2, goal)
     assert len(groups) == len(starts) == 2
     for chain in groups:
         for p in chain:
             (name,) = set(p.epsilon) - set(goal)
             assert {k: p.epsilon[k] for k in goal} == goal and p.weights[name] == 0.0
-            vals = [r[name] for r, _, w in results if w is not None]
+            other = ({"f_rrd", "f_stress", "f_removal"} - {name}).pop()
+            assert p.weights[other] == p.weights["f_rrd"] == 1.0
+            vals = [r[name] for r in front]
             assert min(vals) < p.epsilon[name] < max(vals)
 
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SweepPoint", "ParetoSet", "weight_simplex", "epsilon_points", "hypervolume", "chains"]
+__all__ = ["SweepPoint", "ParetoSet", "weight_simplex", "epsilon_points", "hypervolume", "chains", "nondominated"]
 
 
 @dataclass(frozen=True)
@@ -61,6 +61,12 @@ def chains(points: list[SweepPoint], n: int) -> list[list[SweepPoint]]:
 
 def _dominates(a: np.ndarray, b: np.ndarray) -> bool:
     return bool(np.all(a <= b) and np.any(a < b))
+
+
+def nondominated(F: np.ndarray) -> np.ndarray:
+    """Boolean mask of the rows of ``F`` (minimised) that no other row dominates."""
+    F = np.asarray(F, dtype=float)
+    return np.array([not any(_dominates(F[j], F[i]) for j in range(len(F)) if j != i) for i in range(len(F))], bool)
 
 
 def hypervolume(F: np.ndarray, ref: np.ndarray) -> float:
@@ -128,11 +134,9 @@ class ParetoSet:
 
     def nondominated(self) -> np.ndarray:
         """Boolean mask of the feasible points no other feasible point dominates."""
-        ok = self.feasible
-        idx = np.flatnonzero(ok)
+        idx = np.flatnonzero(self.feasible)
         mask = np.zeros(len(self.ids), dtype=bool)
-        for i in idx:
-            mask[i] = not any(_dominates(self.F[j], self.F[i]) for j in idx if j != i)
+        mask[idx] = nondominated(self.F[idx])
         return mask
 
     def reference_point(self, margin: float = 0.1) -> np.ndarray:

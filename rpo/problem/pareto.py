@@ -41,7 +41,7 @@ import pandas as pd
 from rpo.design.pipeline import rrd_error
 from rpo.errors import RpoError, SolveError
 from rpo.optimize.nlp import DesignNLP, NLPResult, WarmStart
-from rpo.optimize.pareto import ParetoSet, SweepPoint, chains, epsilon_points, weight_simplex
+from rpo.optimize.pareto import ParetoSet, SweepPoint, chains, epsilon_points, nondominated, weight_simplex
 from rpo.problem.loader import LoadedProblem, load_problem
 
 __all__ = [
@@ -97,6 +97,7 @@ PARETO_COLUMNS = (
     "status",
     "iterations",
     "wall_time_s",
+    "verify_time_s",
     "disagrees",
     "nondominated",
 )
@@ -113,6 +114,9 @@ CONICITY_TOLERANCE = 0.005
 #: goal constraint on f_conicity (mean distance of the harmonic conicity at 1-3 mm from the goal window) [-]:
 #: the smooth max(·, 0) of the term is 5e-5 at the window's edge, so 1e-4 allows 7.5e-5 outside it, ~0
 CONICITY_EPSILON = 1e-4
+#: resolution of the NLP terms when the weighted sum's own front is sorted out (ε ranges): differences below
+#: it (e.g. f_rrd 3e-7 against 2e-6 %, IDAS and Ipopt tolerance) do not make a point non-dominated
+TERM_RESOLUTION = {"f_rrd": 1e-3, "f_conicity": 1e-5, "f_stress": 1e-3, "f_removal": 1e-2}
 #: the stress goal of a usable design: largest BEM p_max (both cell sizes) this far below the worn rail's [%]
 STRESS_GOAL_PCT = 10.0
 
@@ -139,7 +143,9 @@ def goal_epsilon(lp: LoadedProblem, design_rrd_error_pct: float) -> dict[str, fl
     the traced ΔR*, which the load compensation moves off the requirement (``design_rrd_error_pct``, the
     problem's own design's verified error, ~0.7 % of the flagship's 1 %); Eq. 13 is an L1 norm, so the
     verified error is at most ``f_rrd`` plus the compensation's share — which varies from design to design,
-    hence the share < 1. ``f_conicity`` at most :data:`CONICITY_EPSILON` (inside the window).
+    hence the share < 1. ``f_conicity`` at most :data:`CONICITY_EPSILON` (inside the window). (A bound on
+    ``f_conformity`` for ``goals.no_conformal_patch`` was tried: it does not separate the designs the
+    verification finds conformal and left 8 of 27 flagship points infeasible; docs/optimization.md §7.)
 
     Parameters
     ----------
@@ -347,8 +353,11 @@ def run_chain(
                 out.append((row, None, None))
                 continue
             warm = res.warm_start
+            t0 = time.perf_counter()
             ver = verify_optimum(lp, res)
-            out.append((_row(point, res, ver), ver["profiles"], warm))
+            row = _row(point, res, ver)
+            row["verify_time_s"] = time.perf_counter() - t0
+            out.append((row, ver["profiles"], warm))
         except Exception as e:  # noqa: BLE001 - one point's failure (any stage) is recorded, the sweep goes on
             kind = "" if isinstance(e, RpoError) else f"{type(e).__name__}: "
             out.append((_row(point, None, None, kind + str(e).splitlines()[0][:120]), None, None))
@@ -439,7 +448,9 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
         goal = goal_epsilon(lp, 0.0 if own is None else own)
     points = sweep_points(lp, goal)
     n_chains = max(workers, 1)
+    t_own = time.perf_counter() - t0
     results = _run_all(path, chains(points, n_chains), workers, scheduler, progress)
+    t_weighted = time.perf_counter() - t0 - t_own
     groups, starts = epsilon_chains(lp, results, n_chains, goal)
     if groups:
         results += _run_all(path, groups, workers, scheduler, progress, starts)
@@ -478,6 +489,15 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
         "hypervolume_reference": front.reference_point().tolist() if nd.any() else None,
         "objectives": list(OBJECTIVES),
         "wall_time_s": time.perf_counter() - t0,
+        # where the time goes: the own design (goal bounds), the two sweep stages (wall), and the sums over the
+        # points of the Ipopt and verification times (CPU of the workers, roughly)
+        "time_s": {
+            "own_design": t_own,
+            "weighted_stage": t_weighted,
+            "epsilon_stage": time.perf_counter() - t0 - t_own - t_weighted,
+            "nlp_sum": float(np.nansum(table.wall_time_s.to_numpy(float))),
+            "verify_sum": float(np.nansum(table.verify_time_s.to_numpy(float))),
+        },
         "workers": workers,
         "scheduler": scheduler,
     }
@@ -515,23 +535,33 @@ def epsilon_chains(
 ) -> tuple[list[list[SweepPoint]], list[WarmStart | None]]:
     """ε-constraint chains on f_stress and on f_removal, with the warm start of each chain.
 
-    The levels lie strictly between the smallest and largest value the verified weighted-sum points reached;
-    each chain runs from the loosest level to the tightest (small steps, each point warm-started from the
-    previous) and starts from the weighted-sum optimum nearest to its first level among those meeting it.
-    (Running from the tightest level, started at the weighted optimum meeting every level, left more points
-    infeasible after the iteration limit: on the flagship 10 of 12 against 4 of 12.) The other terms keep the
-    problem's weights; the bounded term's weight is 0. ``goal`` (:func:`goal_epsilon`) bounds every point too.
+    The levels lie strictly between the smallest and largest value of the term on the weighted sum's own
+    front: the verified weighted points that no other dominates in the NLP terms the sweep trades (with
+    ``goal``: f_rrd, f_stress, f_removal; without: all four) — the payoff range of the ε-constraint method,
+    not stretched by a dominated outlier (on the goal-constrained flagship one weighted point removed 47 mm²
+    where the front spans 2.6-6.7 mm²). Each chain runs from the loosest level to the tightest (small steps,
+    each point warm-started from the previous) and starts from the weighted-sum optimum nearest to its first
+    level among those meeting it. (Running from the tightest level, started at the weighted optimum meeting
+    every level, left more points infeasible after the iteration limit: on the flagship 10 of 12 against 4
+    of 12.) The bounded term's weight is 0; with ``goal`` (:func:`goal_epsilon`, bounding every point too) the
+    other traded terms weigh 1, as at the centre of the simplex's opposite edge, else the problem's weights.
     """
     cfg = lp.problem.optimize.pareto
     ok = [(r, w) for r, _, w in results if w is not None and np.isfinite(r.get("f_rrd", np.nan))]
     groups, starts = [], []
     if len(ok) < 2 or not cfg.epsilon_points:
         return groups, starts
+    traded = ("f_rrd", "f_stress", "f_removal") if goal else OBJECTIVES
+    terms = np.array([[r[t] / TERM_RESOLUTION[t] for t in traded] for r, _ in ok])
+    ok = [ok[i] for i in np.flatnonzero(nondominated(np.round(terms)))]
     per_term = max(n_chains // 2, 1)
+    base = lp.problem.optimize.weights.model_dump()
+    if goal:
+        base.update({t: 1.0 for t in traded})
     for name in ("f_stress", "f_removal"):
         vals = np.array([r[name] for r, _ in ok])
         levels = epsilon_points(float(vals.min()), float(vals.max()), cfg.epsilon_points)[::-1]
-        w = {**lp.problem.optimize.weights.model_dump(), name: 0.0}
+        w = {**base, name: 0.0}
         pts = [
             SweepPoint(f"e{name[2:5]}{k:02d}", w, {**(goal or {}), name: float(v)}, "epsilon")
             for k, v in enumerate(levels)

@@ -21,6 +21,7 @@ from rpo.conicity import conicity_at, equivalent_conicity
 from rpo.contact.loaded import LoadedContactTable, loaded_contact_sweep
 from rpo.contact.sweep import ContactTable, contact_sweep
 from rpo.design.compensation import compensated_rrd
+from rpo.design.curvature import PATCH_HALF_WIDTH, patch_relative_curvature
 from rpo.design.integrate import default_wheel_range
 from rpo.design.kinematics import DesignGeometry
 from rpo.design.pipeline import RailDesign, Verification, design_rails, rrd_error, verify_design
@@ -117,13 +118,19 @@ def unmet_goals(summary: dict) -> list[str]:
 
 
 def relative_curvature(design: RailDesign, y_end: float) -> dict:
-    """Least and median wheel-rail relative curvature ``kappa_rel`` of the traced band per designed rail,
-    over ``0 < |y_w| <= y_end``, with the ``y_w`` of the least, and the smallest radius of the traced rail
-    (its sharpest gauge corner) [1/mm, mm]."""
+    """Least and median wheel-rail relative curvature of the traced band per designed rail, over
+    ``0 < |y_w| <= y_end``, with the ``y_w`` of the least, and the smallest radius of the traced rail (its
+    sharpest gauge corner) [1/mm, mm].
+
+    ``min``/``median`` are the gap's curvature over ±``PATCH_HALF_WIDTH`` (:func:`patch_relative_curvature`,
+    what the goal ``design.min_relative_curvature`` checks); ``min_pointwise`` is the DAE's ``kappa_rel`` at the
+    contact point, which spikes where the wheel spline rings at an arc junction.
+    """
     tr = design.trace
     out = {}
     for s in tr.designed_sides():
-        k = tr.data[f"kappa_rel_{s}"]
+        point = tr.data[f"kappa_rel_{s}"]
+        k = patch_relative_curvature(design, s)
         ok = (np.abs(tr.y_w) <= y_end + 1e-9) & (np.abs(tr.y_w) > 1e-9) & np.isfinite(k)
         j = int(np.argmin(np.where(ok, k, np.inf)))
         sharpest = float(np.max(np.abs(tr.data[f"kappa_rail_{s}"][ok])))
@@ -131,6 +138,8 @@ def relative_curvature(design: RailDesign, y_end: float) -> dict:
             "min": float(k[j]),
             "at_y_w": float(tr.y_w[j]),
             "median": float(np.median(k[ok])),
+            "patch_half_width_mm": PATCH_HALF_WIDTH,
+            "min_pointwise": float(np.min(np.where(ok & np.isfinite(point), point, np.inf))),
             "min_rail_radius_mm": 1.0 / sharpest,
         }
     return out
@@ -266,7 +275,7 @@ def solve(lp: LoadedProblem, progress=print, chosen: tuple | None = None) -> Des
         ),
         "min_relative_curvature": _goal(
             "design.min_relative_curvature",
-            f">= {pr.design.min_relative_curvature} /mm along the band",
+            f">= {pr.design.min_relative_curvature} /mm along the band (±{PATCH_HALF_WIDTH:g} mm patches)",
             min(v["min"] for v in summary["relative_curvature_per_mm"].values()),
             min(v["min"] for v in summary["relative_curvature_per_mm"].values()) >= pr.design.min_relative_curvature,
         ),

@@ -268,8 +268,9 @@ class DesignSpec(_Strict):
         Field(
             ge=0,
             le=0.1,
-            description="wanted least wheel-rail relative curvature along the band, reported as a goal; the "
-            "ground head beyond the band bends at least this much [1/mm]",
+            description="wanted least wheel-rail relative curvature along the band (of the gap over ±1 mm "
+            "patches, rpo.design.curvature), reported as a goal; the ground head beyond the band bends at least "
+            "this much [1/mm]",
         ),
     ] = 0.0
     max_contact_angle: Annotated[

@@ -5,8 +5,8 @@
 # The design covers the published wheelset traverse of ±12 mm: conicity 0.065 near the centre,
 # then a smooth (C2, cubic) rise of ΔR* through the wheel's throat to 5 mm at ±12 mm, where the
 # designed contact runs on the LMA flange root (contact angle ~0.6 rad).  5 rather than 7 mm: the
-# traced gauge corner is then R6.2 instead of R3.9, and the flange-root BEM p_max at 83.4 kN drops
-# from 7809 to 5013 MPa (y_w 9-12 mm, 0.2 mm cells).  The band is a "follow"
+# traced gauge corner is then ~R6 instead of R3.9; the largest BEM p_max at 83.4 kN is 4485 MPa
+# (y_w +-11.9 mm, grid-converged), 32 % below the worn rails' 6638 MPa.  The band is a "follow"
 # band with a knee, chosen for contact under load (docs/loaded_contact.md section 8): at the centre
 # both contacts sit on LMA's R450 tread (contact angle ~0.035 rad) and move across the rail at
 # 0.9 mm per mm of y_w, so that the relative curvature stays near that of a new R300 crown; once
@@ -17,11 +17,11 @@
 # root (docs/inverse_design.md section 11).  Under load the patch centres leave the rigid points
 # at the wheel's arc junctions (R450/R90, R90/R14), so the rails are traced for the requirement
 # minus a fifth of the loaded deviation at the service load (design.load_compensation): the rigid
-# error rises to ~0.75 % and the loaded one at 83.4 kN falls from ~3.8 % to ~3.25 % (KP).
+# error rises to ~0.8 % and the loaded one at 83.4 kN falls from ~4.1 % to ~3.5 % (KP).
 #
 # Grinding limits: the LMA flange meets the worn gauge face at y_w = 9.1 mm; keeping it clear up
 # to 12 mm (plus the 0.25 mm tracing margin) needs the gauge face cut back behind the flange
-# flank -- 2.7 mm deep (normal) at y = 33 mm, a gauge widening of 1.9 mm per rail at 16 mm.  That
+# flank -- 2.8 mm deep (normal) at y = 33 mm, a gauge widening of 1.98 mm per rail at 16 mm.  That
 # is the physics of a ±12 mm design on this pair, so the removal limit is 3 mm and the gauge
 # widening limit 2 mm per rail (1435 -> ~1439 mm); on the crown and tread the removal stays
 # below 0.3 mm.

@@ -5,8 +5,8 @@
 # The splice follows the wheel envelope beyond the band with automatic clearance ramps, so the
 # S1002 throat stays clear of the gauge corner (with the former fixed 2-12 mm transitions it
 # touched it from |y_w| = 3.7 mm).
-# Under load this design is not yet right: the loaded ΔR (Kik-Piotrowski) leaves ΔR* by 2.2 % at
-# 10 kN and 4.6 % at 70 kN, and 98 of the 121 positions have conformal patches (the followed
+# Under load this design is not yet right: the loaded ΔR (Kik-Piotrowski) leaves ΔR* by 1.8 % at
+# 10 kN and 3.6 % at 70 kN, and 36 of the 121 positions have conformal patches (the followed
 # contact's patch spreads over the rail traced by the other branch); the loaded goals of the
 # flagship are therefore not set here (rpo design reports the loaded figures all the same).
 schema_version: 1

@@ -59,3 +59,16 @@ def test_screening_starts_from_a_better_feasible_candidate(centre4):
     # seeded: the same candidates again
     x2, rec2 = nlp.screen(p, 16)
     np.testing.assert_array_equal(x, x2)
+
+
+def test_screening_and_hessian_from_yaml(tmp_path):
+    from rpo.errors import RpoError
+
+    base = (ROOT / "problems" / "s1002_60e1.yaml").read_text()
+    path = tmp_path / "p.yaml"
+    path.write_text(base + "optimize:\n  screening: 0\n  hessian: limited-memory\n")
+    st = settings_of(load_problem(path))
+    assert (st.screening, st.hessian) == (0, "limited-memory")
+    path.write_text(base + "optimize:\n  screening: 100\n")
+    with pytest.raises(RpoError, match=r"optimize\.screening.*power of 2"):
+        load_problem(path)

@@ -60,6 +60,8 @@ def settings_of(lp: LoadedProblem, **changes) -> NLPSettings:
         free_roll=bool(free) and pr.design.mode == "both",
         form=o.form,
         spline_per_side=o.coefficients,
+        hessian=o.hessian,
+        screening=o.screening,
     )
     return NLPSettings(**{**base.__dict__, **changes})
 

@@ -495,8 +495,23 @@ class OptimizeSpec(_Strict):
     step: Annotated[float, Field(gt=0.01, le=0.5, description="output / collocation grid in |y_w| [mm]")] = 0.1
     idas_tol: Annotated[float, Field(gt=0, le=1e-3, description="IDAS tolerance in the NLP [-]")] = 1e-6
     max_iter: Annotated[int, Field(ge=1, le=2000, description="Ipopt iteration limit")] = 60
+    hessian: Annotated[
+        Literal["gauss-newton", "limited-memory"],
+        Field(description="Hessian of the Lagrangian: damped Gauss-Newton (trace 2nd derivatives dropped) or L-BFGS"),
+    ] = "gauss-newton"
+    screening: Annotated[
+        int,
+        Field(ge=0, le=4096, description="Sobol candidates of the band screened before a cold Ipopt start (0: none)"),
+    ] = 128
     conformity: ConformitySpec = ConformitySpec()
     pareto: ParetoSpec = ParetoSpec()
+
+    @field_validator("screening")
+    @classmethod
+    def _power_of_two(cls, v: int) -> int:
+        if v and v & (v - 1):
+            raise ValueError(f"{v} is not a power of 2 (a Sobol set is balanced only at 2^k points); use 0 or 2^k")
+        return v
 
 
 class Problem(_Strict):

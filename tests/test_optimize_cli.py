@@ -33,15 +33,13 @@ def test_optimize_writes_design_outputs_and_nlp_json(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    ("problem", "edit", "may_miss"),
+    ("problem", "edit"),
     [
-        # failed before the screening (exit 3). min_relative_curvature may be missed: the wheel spline's overshoot
-        # at LMA's 1:40/R450 junction (docs/optimization.md §6) is hit or missed by one 0.05 mm trace point
-        ("lma_cn60_worn.yaml", ("    centre: 8.5\n", "    centre: 4.0\n"), {"min_relative_curvature"}),
-        ("s1002_60e1.yaml", ("", ""), set()),  # as shipped (automatic clearance ramps of the splice)
+        ("lma_cn60_worn.yaml", ("    centre: 8.5\n", "    centre: 4.0\n")),  # failed before the screening (exit 3)
+        ("s1002_60e1.yaml", ("", "")),  # as shipped (automatic clearance ramps of the splice)
     ],
 )
-def test_optimize_meets_the_goals_from_a_failing_start(tmp_path, problem, edit, may_miss):
+def test_optimize_meets_every_goal_from_a_failing_start(tmp_path, problem, edit):
     text = (ROOT / "problems" / problem).read_text().replace("../rpo/data", str(ROOT / "rpo" / "data"))
     path = tmp_path / "p.yaml"
     path.write_text(text.replace(*edit))
@@ -51,6 +49,5 @@ def test_optimize_meets_the_goals_from_a_failing_start(tmp_path, problem, edit, 
     assert nlp["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
     assert nlp["screening"]["feasible"] >= 1 and nlp["max_constraint_violation"] <= 1e-4
     summary = json.loads((out / "summary.json").read_text())
-    missed = {k for k, g in summary["goals"].items() if not g["met"]}
-    assert missed <= may_miss
-    assert code == (0 if not missed else 3)
+    assert [k for k, g in summary["goals"].items() if not g["met"]] == []
+    assert code == 0

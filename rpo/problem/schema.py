@@ -497,7 +497,10 @@ class OptimizeSpec(_Strict):
     max_iter: Annotated[int, Field(ge=1, le=2000, description="Ipopt iteration limit")] = 60
     hessian: Annotated[
         Literal["gauss-newton", "limited-memory"],
-        Field(description="Hessian of the Lagrangian: damped Gauss-Newton (trace 2nd derivatives dropped) or L-BFGS"),
+        Field(
+            description="Hessian of the Lagrangian (shooting): damped Gauss-Newton (trace 2nd derivatives dropped) "
+            "or L-BFGS; collocation always uses L-BFGS"
+        ),
     ] = "gauss-newton"
     screening: Annotated[
         int,

@@ -110,7 +110,7 @@ def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
     from rpo.optimize.objectives import TERMS
     from rpo.problem import load_problem
     from rpo.problem.optimize import problem_nlp, settings_of
-    from rpo.problem.pareto import goal_epsilon, peak_pressure, sweep_points, verify_optimum
+    from rpo.problem.pareto import _worn_peak, goal_epsilon, peak_pressure, sweep_points, verify_optimum
     from rpo.problem.run import solve
 
     built = problem_nlp(flagship)
@@ -119,6 +119,7 @@ def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
     # a goal-constrained point, as rpo pareto runs it (the bound from the problem's own design)
     own = solve(flagship, progress=lambda *_: None).summary["rrd_error_pct"]
     point = sweep_points(flagship, goal_epsilon(flagship, own))[12]
+    _worn_peak(flagship)  # the worn rails' BEM peak is found once per run (cached), not per point
     # the start rpo optimize used to fail from: the band centre moved from 8.5 to 4 mm (issue 9)
     text = flagship.path.read_text().replace("../rpo/data", str(flagship.path.parent.parent / "rpo" / "data"))
     centre4 = _TMP / "lma_cn60_worn_centre4.yaml"

@@ -31,9 +31,9 @@ PATCH_HALF_WIDTH = 1.0
 
 def _secant_curvature(height, x: np.ndarray, a: float) -> np.ndarray:
     """``z''/(1 + z'^2)^1.5`` of ``height`` at ``x`` from the secant over ``±a`` [1/mm]."""
-    z0 = height(x)
-    d2 = (height(x + a) + height(x - a) - 2.0 * z0) / (a * a)
-    d1 = (height(x + a) - height(x - a)) / (2.0 * a)
+    zm, z0, zp = height(x - a), height(x), height(x + a)
+    d2 = (zp + zm - 2.0 * z0) / (a * a)
+    d1 = (zp - zm) / (2.0 * a)
     return d2 / (1.0 + d1 * d1) ** 1.5
 
 

@@ -55,22 +55,13 @@ def _erode(y: np.ndarray, z: np.ndarray, c: np.ndarray, radius: float) -> np.nda
 
 
 def _dilate(y: np.ndarray, c: np.ndarray, w: np.ndarray, radius: float) -> np.ndarray:
-    """Highest point over the disks of centres ``(c, w)`` at each ``y`` (``-inf`` where none reaches) [mm]."""
+    """Highest point over the disks of centres ``(c, w)`` at each ``y`` (``-inf`` where none reaches) [mm].
+
+    The mirror image of :func:`_erode`: the highest disk top over ``y`` is minus the lowest centre under the
+    negated tops.
+    """
     order = np.argsort(c)
-    c, w = c[order], w[order]
-    lo = np.searchsorted(c, y - radius, side="left")
-    hi = np.searchsorted(c, y + radius, side="right")
-    width = int(np.max(hi - lo)) if y.size else 0
-    out = np.full(y.shape, -np.inf)
-    for start in range(0, y.size, 512):
-        sl = slice(start, start + 512)
-        j = lo[sl, None] + np.arange(width)[None, :]
-        inside = j < hi[sl, None]
-        jj = np.minimum(j, c.size - 1)
-        d = y[sl, None] - c[jj]
-        top = w[jj] + np.sqrt(np.maximum(radius * radius - d * d, 0.0))
-        out[sl] = np.max(np.where(inside & (np.abs(d) <= radius), top, -np.inf), axis=1)
-    return out
+    return -_erode(c[order], -w[order], y, radius)
 
 
 def open_head(y: np.ndarray, z: np.ndarray, slope: np.ndarray, radius: float) -> np.ndarray:
@@ -104,7 +95,8 @@ def open_head(y: np.ndarray, z: np.ndarray, slope: np.ndarray, radius: float) ->
     d = y - tangent
     # the erosion's own term for the sample itself, in the same floating-point operations: a tangent disk that
     # fits has exactly this height, one held lower by another sample is blocked
-    blocked = wt < z - np.sqrt(np.maximum(radius * radius - d * d, 0.0))
+    rise = np.sqrt(np.maximum(radius * radius - d * d, 0.0))
+    blocked = wt < z - rise
     out = z.copy()
     if not blocked.any():
         return out
@@ -125,7 +117,7 @@ def open_head(y: np.ndarray, z: np.ndarray, slope: np.ndarray, radius: float) ->
     ok = np.isfinite(w)
     # each blocked sample is reached at least by its own (lowered) tangent disk, whatever the floating-point
     # rounding of |d| <= radius in the dilation
-    own = wt[blocked] + np.sqrt(np.maximum(radius * radius - d[blocked] ** 2, 0.0))
+    own = wt[blocked] + rise[blocked]
     out[blocked] = np.minimum(np.maximum(_dilate(yb, c[ok], w[ok], radius), own), z[blocked])
     return out
 

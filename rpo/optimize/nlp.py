@@ -55,7 +55,14 @@ from rpo.optimize.objectives import (
     harmonic_conicity,
     rrd_error_term,
 )
-from rpo.optimize.transcription import Method, SharedJacobian, collocation_trace, output_grid, shooting_trace
+from rpo.optimize.transcription import (
+    Method,
+    SharedJacobian,
+    collocation_trace,
+    one_sided,
+    output_grid,
+    shooting_trace,
+)
 from rpo.optimize.variables import DesignVariables, design_variables, tread_centre_range
 from rpo.track import SIDES, gauge_point
 
@@ -443,6 +450,7 @@ class DesignNLP:
         self.fg_f = ca.Function("objective_constraints", [x_all, ca.vertcat(weights, eps)], [f, g])
         self.g_f = ca.Function("constraints", [x_all, ca.vertcat(weights, eps)], [g])
         self.stress_f = ca.Function("stress_rows", [x_all], [self._stress_rows])
+        hessian = settings.hessian if settings.method == "shooting" else "limited-memory"
         opts = {
             "ipopt.tol": settings.ipopt_tol,
             # the objective is evaluated through IDAS at idas_tol (1e-6 by default): below a scaled NLP error of
@@ -456,7 +464,7 @@ class DesignNLP:
             # collocation: L-BFGS — the exact Hessian of its MX graph (second derivatives of the DAE residual at
             # every node) took > 15 min for one solve on lma_cn60_worn_tread at 0.25 mm nodes, and expanding the
             # graph to SX ran out of 24 GiB; L-BFGS solves it in ~30 s (docs/optimization.md §2)
-            **HESSIAN_OPTIONS[settings.hessian if settings.method == "shooting" else "limited-memory"],
+            **HESSIAN_OPTIONS[hessian],
             "ipopt.mu_strategy": "monotone",
             "ipopt.mu_init": 1e-4,
             "ipopt.nlp_scaling_method": "gradient-based",
@@ -465,7 +473,7 @@ class DesignNLP:
         self._p_now = np.zeros(2 * len(TERMS))
         self._best = BestIterate("best_iterate", self.lbx.size, lbg.size, 2 * len(TERMS), self._is_feasible)
         opts["iteration_callback"] = self._best
-        if settings.hessian == "gauss-newton" and settings.method == "shooting":
+        if hessian == "gauss-newton":
             opts["hess_lag"] = self._hessian(x_all, ca.vertcat(weights, eps), f, g)
         self.solver = ca.nlpsol("design_nlp", "ipopt", nlp, opts)
         # a neighbour's optimum as the start: Ipopt takes its multipliers too and does not push x into the
@@ -552,11 +560,10 @@ class DesignNLP:
             outs[name] = _full(st.minus.geo[name], st.plus.geo[name])
         for br, key, sigma in ((st.minus, "minus", -1.0), (st.plus, "plus", 1.0)):
             n = br.y_w.size
-            # the rates at the centre are the branch's one-sided ones (y_w = ±1e-9 mm): at y_w = 0 exactly,
-            # CasADi's d|y_w|/dy_w = 0 would stop the followed contact of a follow band (du = 0), a spurious
+            # the rates at the centre are the branch's one-sided ones: at y_w = 0 exactly, CasADi's
+            # d|y_w|/dy_w = 0 would stop the followed contact of a follow band (du = 0), a spurious
             # rail corner (6060 MPa Hertz on the flagship start against 2808 MPa one step away)
-            y_rates = np.where(br.y_w == 0.0, sigma * 1e-9, br.y_w)
-            loc = cs.local.map(n)(ca.DM(y_rates).T, br.x, br.z, ca.repmat(br.p, 1, n), 1.0)
+            loc = cs.local.map(n)(ca.DM(one_sided(br.y_w, sigma)).T, br.x, br.z, ca.repmat(br.p, 1, n), 1.0)
             for name, v in zip(CONTACT_STATE_OUTPUTS, loc, strict=True):
                 outs[f"{key}:{name}"] = v
         for name in CONTACT_STATE_OUTPUTS:

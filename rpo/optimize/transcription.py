@@ -41,6 +41,7 @@ __all__ = [
     "BranchTrace",
     "SharedJacobian",
     "centre_parameters",
+    "one_sided",
     "shooting_trace",
     "collocation_trace",
 ]
@@ -160,6 +161,11 @@ def centre_parameters(
     return x0, z0, ca.vertcat(*parts_plus), ca.vertcat(*parts_minus), residual
 
 
+def one_sided(y_w: np.ndarray, sigma: float) -> np.ndarray:
+    """A branch's grid with its centre ``y_w = 0`` moved to the one-sided limit ``σ CENTRE_SIDE`` [mm]."""
+    return np.where(y_w == 0.0, sigma * CENTRE_SIDE, y_w)
+
+
 def _branch(dae: DesignDAE, sigma: float, y_w: np.ndarray, x: ca.MX, z: ca.MX, p: ca.MX) -> BranchTrace:
     """The geometry outputs of one branch on its grid ``y_w`` (centre first).
 
@@ -169,8 +175,7 @@ def _branch(dae: DesignDAE, sigma: float, y_w: np.ndarray, x: ca.MX, z: ca.MX, p
     turns every derivative of the column into NaN.
     """
     n = y_w.size
-    y_geo = np.where(y_w == 0.0, sigma * CENTRE_SIDE, y_w)
-    out = dae.geometry.map(n)(ca.DM(y_geo).T, x, z, ca.repmat(p, 1, n))
+    out = dae.geometry.map(n)(ca.DM(one_sided(y_w, sigma)).T, x, z, ca.repmat(p, 1, n))
     return BranchTrace(y_w, x, z, p, dict(zip(GEOMETRY_OUTPUTS, out, strict=True)))
 
 
@@ -381,13 +386,16 @@ class SharedJacobian(ca.Callback):
     Ipopt evaluates the objective gradient and the constraint Jacobian as two Functions at the same point;
     through IDAS each would repeat the forward-sensitivity run (measured: 60 % of a flagship NLP iteration).
     Here both take the trace's Jacobian (``fun.jacobian()``, forward sensitivities, as without the cache)
-    from one evaluation. No second derivatives (the NLP uses L-BFGS).
+    from one evaluation; the trace's values too are computed once per point (Ipopt's objective, constraints and
+    best-iterate check ask for them separately). Its own second derivatives are zero (the Gauss-Newton Hessian).
     """
 
     def __init__(self, fun: ca.Function) -> None:
         ca.Callback.__init__(self)
         self._fun = fun
         self._jac: _LastJacobian | None = None
+        self._key: bytes | None = None
+        self._value: list = []
         self.error = ""
         self.construct(f"{fun.name()}_shared", {"enable_fd": False})
 
@@ -404,7 +412,11 @@ class SharedJacobian(ca.Callback):
         return self._fun.sparsity_out(i)
 
     def eval(self, args: list) -> list:
-        return _call_or_nan(self._fun, args, self)
+        key = np.asarray(args[0]).tobytes()
+        if key != self._key:
+            self._value = _call_or_nan(self._fun, args, self)
+            self._key = key
+        return self._value
 
     @property
     def last_error(self) -> str:

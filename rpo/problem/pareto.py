@@ -38,7 +38,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rpo.design.pipeline import rrd_error
 from rpo.errors import RpoError, SolveError
 from rpo.optimize.nlp import DesignNLP, NLPResult, WarmStart
 from rpo.optimize.pareto import ParetoSet, SweepPoint, chains, epsilon_points, nondominated, weight_simplex
@@ -270,15 +269,12 @@ def _worn_peak(lp: LoadedProblem) -> PeakPressure:
 
 def verify_optimum(lp: LoadedProblem, result: NLPResult) -> dict:
     """Design and verify one optimum (rpo design's chain, KP over the range, BEM where the peak can be)."""
-    from rpo.problem.run import solve, targets
+    from rpo.problem.run import solve
 
     pr = lp.problem
     run = solve(lp, progress=lambda *_: None, chosen=(result.rrd, result.band, result.roll0))
     s = run.summary
     table = run.verification.table
-    required, _ = targets(pr, run.original)
-    inside = np.abs(table.y_w) <= pr.design.y_end + 1e-9
-    f1_req = rrd_error(table.y_w[inside], table.delta_r[inside], required.evaluate(table.y_w[inside]))
     peak = peak_pressure(table, pr.verify.load, pr.design.y_end)
     p_kp, p_bem = peak.kp, peak.bem
     worn = _worn_peak(lp)
@@ -287,8 +283,10 @@ def verify_optimum(lp: LoadedProblem, result: NLPResult) -> dict:
         removal = np.interp(sr.profile.y, sr.y, sr.removal, left=0.0, right=0.0)
         profiles[side] = pd.DataFrame({"y": sr.profile.y, "z": sr.profile.z, "removal": removal})
     return {
-        "verified_rrd_error_pct": f1_req,
-        "verified_rrd_error_design_pct": s["rrd_error_pct"],
+        # against the problem's required RRD (the design summary's figure), and against the design's own traced
+        # ΔR* (the verification's f1: the forward check of the DAE, ~0 unless they disagree)
+        "verified_rrd_error_pct": s["rrd_error_pct"],
+        "verified_rrd_error_design_pct": run.verification.f1,
         "verified_conicity_3mm": s["conicity_3mm"],
         "verified_p_max_mpa": p_bem,
         "verified_p_max_kp_mpa": p_kp,

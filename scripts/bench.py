@@ -110,7 +110,7 @@ def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
     from rpo.optimize.objectives import TERMS
     from rpo.problem import load_problem
     from rpo.problem.optimize import problem_nlp, settings_of
-    from rpo.problem.pareto import _worn_peak, goal_epsilon, peak_pressure, sweep_points, verify_optimum
+    from rpo.problem.pareto import goal_epsilon, peak_pressure, sweep_points, verify_optimum
     from rpo.problem.run import solve
 
     built = problem_nlp(flagship)
@@ -119,7 +119,8 @@ def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
     # a goal-constrained point, as rpo pareto runs it (the bound from the problem's own design)
     own = solve(flagship, progress=lambda *_: None).summary["rrd_error_pct"]
     point = sweep_points(flagship, goal_epsilon(flagship, own))[12]
-    _worn_peak(flagship)  # the worn rails' BEM peak is found once per run (cached), not per point
+    # the worn rails' BEM peak is found once per run (rpo pareto hands it to its workers), not per point
+    worn = peak_pressure(built.original, flagship.problem.verify.load, flagship.problem.design.y_end)
     # the start rpo optimize used to fail from: the band centre moved from 8.5 to 4 mm (issue 9)
     text = flagship.path.read_text().replace("../rpo/data", str(flagship.path.parent.parent / "rpo" / "data"))
     centre4 = _TMP / "lma_cn60_worn_centre4.yaml"
@@ -155,7 +156,7 @@ def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
             "the same from the flagship with band centre 4 mm (the failing start of issue 9)",
         ),
         "pareto_point_flagship": (
-            lambda: verify_optimum(flagship, point_nlp.solve(point.weights, point.epsilon)),
+            lambda: verify_optimum(flagship, point_nlp.solve(point.weights, point.epsilon), worn),
             f"one rpo pareto point of the flagship: Ipopt from the start ({point_nlp.settings.max_iter} iterations "
             f"at most, goal-constrained, weights {point.id}) and its independent verification (design, forward "
             "contact, loaded KP, KP p_max, BEM p_max search)",

@@ -277,7 +277,7 @@ def test_an_interrupt_a_library_swallows_still_ends_the_run(tmp_path, monkeypatc
     assert list(tmp_path.iterdir()) == []
 
 
-def _slow_chain(path, group, warm=None):
+def _slow_chain(path, group, worn, warm=None):
     import time
 
     time.sleep(60)
@@ -295,7 +295,7 @@ def test_pareto_workers_end_at_once_on_an_interrupt(monkeypatch):
     threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT)).start()
     t0 = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):
-        pareto._run_all("unused.yaml", [[1], [2]], 2, None, lambda done, total: None)
+        pareto._run_all("unused.yaml", [[1], [2]], None, 2, None, lambda done, total: None)
     assert time.perf_counter() - t0 < 10.0  # the chains would take 60 s
     import multiprocessing
 

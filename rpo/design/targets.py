@@ -564,6 +564,9 @@ class FollowBand:
         return ("centre", "rate", "y_end", "rate_end", "knee", "knee_width")
 
     def __post_init__(self) -> None:
+        # each check only uses what the checks before it have accepted (y_end, then the rates, then the knee)
+        if not self.y_end > 0:
+            raise SolveError("target", f"band y_end = {self.y_end} mm must be > 0")
         if not self.rate > 0:
             raise SolveError("target", f"follow band rate = {self.rate}; expected > 0 (the contact moves field-ward)")
         if self.rate_end is not None:
@@ -571,22 +574,20 @@ class FollowBand:
                 raise SolveError("target", f"follow band rate_end = {self.rate_end}; expected > 0")
             if self.travel is not None:
                 raise SolveError("target", "follow band: give either travel or rate_end, not both")
+            if not self.knee_width > 0:
+                raise SolveError("target", f"follow band knee_width = {self.knee_width} mm; expected > 0")
             if not (0 <= self.knee_value and self.knee_value + self.knee_width <= self.y_end + 1e-9):
                 raise SolveError(
                     "target",
                     f"follow band knee = {self.knee_value} mm, knee_width = {self.knee_width} mm: "
                     f"expected 0 <= knee and knee + knee_width <= y_end = {self.y_end} mm",
                 )
-            if not self.knee_width > 0:
-                raise SolveError("target", f"follow band knee_width = {self.knee_width} mm; expected > 0")
         if self.travel is not None and not 0 < self.travel <= 2 * self.rate * self.y_end:
             raise SolveError(
                 "target",
                 f"follow band travel = {self.travel} mm; expected 0 < travel <= 2 rate y_end = "
                 f"{2 * self.rate * self.y_end:.3g} mm (else the contact turns back)",
             )
-        if not self.y_end > 0:
-            raise SolveError("target", f"band y_end = {self.y_end} mm must be > 0")
 
     @property
     def knee_value(self) -> float:

@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 
 from rpo.contact.sweep import ContactTable, contact_sweep
-from rpo.design.pipeline import rrd_error
 from rpo.design.splice import CLEARANCE_FACTOR
 from rpo.errors import SolveError
 from rpo.optimize.nlp import DesignNLP, NLPResult, NLPSettings
@@ -68,11 +67,9 @@ def settings_of(lp: LoadedProblem, **changes) -> NLPSettings:
 
 def worn_p_max(original: ContactTable, load: float, y_end: float) -> float:
     """Largest Kik-Piotrowski p_max of the original (worn) rails in the design range [MPa] (scale of f_stress)."""
-    from rpo.stress import stress_sweep
+    from rpo.stress import main_contacts, stress_sweep
 
-    df = stress_sweep(original, load=load, models=("kp",)).to_dataframe()
-    rows = df[(df.contact == 0) & (df.y_w.abs() <= y_end + 1e-9)]
-    v = rows.p_max_kp.to_numpy(float)
+    v = main_contacts(stress_sweep(original, load=load, models=("kp",)).to_dataframe(), y_end).p_max_kp.to_numpy(float)
     v = v[np.isfinite(v)]
     if not v.size:
         raise SolveError("NLP setup", "no Kik-Piotrowski pressure on the original rails: f_stress has no scale")
@@ -145,16 +142,12 @@ def accept(result: NLPResult) -> None:
 
 def optimum_summary(run: DesignRun, result: NLPResult, lp: LoadedProblem, build_s: float) -> dict:
     """The ``nlp`` entries added to ``summary.json`` and the record of ``nlp.json``."""
-    pr = lp.problem
-    y = run.verification.table.y_w
-    inside = np.abs(y) <= pr.design.y_end + 1e-9
-    required, _ = targets(pr, run.original)
-    f1_req = rrd_error(y[inside], run.verification.table.delta_r[inside], required.evaluate(y[inside]))
     return {
         **result.to_dict(),
-        "method": pr.optimize.method,
+        "method": lp.problem.optimize.method,
         "build_time_s": build_s,
-        "verified_rrd_error_pct_required": f1_req,
+        # the design summary's RRD error: the verified ΔR against the problem's requirement
+        "verified_rrd_error_pct_required": run.summary["rrd_error_pct"],
     }
 
 
@@ -174,7 +167,6 @@ def run_optimize(lp: LoadedProblem, out: Path, progress=print) -> tuple[DesignRu
     run = solve(lp, progress, chosen=(result.rrd, result.band, result.roll0))
     record = optimum_summary(run, result, lp, built.build_time_s)
     run.summary["nlp"] = {k: record[k] for k in ("status", "iterations", "wall_time_s", "objective_terms")}
-    run.summary["rrd_error_pct_required"] = record["verified_rrd_error_pct_required"]
     with run_directory(out, command="optimize", problem=str(lp.path)) as tmp:
         progress("  writing results and figures ...")
         write(run, lp, tmp)

@@ -101,6 +101,7 @@ PARETO_COLUMNS = (
     "nondominated",
 )
 #: BEM p_max search (:func:`peak_pressure`): positions always solved per rail, margin on the BEM/KP ratio, cap
+#: per rail
 BEM_LEAST = 3
 BEM_RATIO_MARGIN = 1.05
 BEM_MOST = 40
@@ -228,10 +229,10 @@ def peak_pressure(table, load: float, y_end: float) -> PeakPressure:
     BEM/KP ratio met so far (times :data:`BEM_RATIO_MARGIN`) could still beat the BEM maximum. On the worn
     flagship rail the BEM maximum sits one position (0.1 mm) off the KP one, at a ratio 1.33-1.38.
     """
-    from rpo.stress import pressure_maps, stress_sweep
+    from rpo.stress import main_contacts, pressure_maps, stress_sweep
 
-    kp = stress_sweep(table, load=load, models=("kp",)).to_dataframe()
-    rows = kp[(kp.contact == 0) & (kp.y_w.abs() <= y_end + 1e-9) & np.isfinite(kp.p_max_kp)]
+    rows = main_contacts(stress_sweep(table, load=load, models=("kp",)).to_dataframe(), y_end)
+    rows = rows[np.isfinite(rows.p_max_kp)]
     if not len(rows):
         raise SolveError("verification", "no Kik-Piotrowski pressure in the design range")
     best, at, n = 0.0, ("", np.nan), 0
@@ -240,14 +241,14 @@ def peak_pressure(table, load: float, y_end: float) -> PeakPressure:
         y_all = np.sort(r.y_w.to_numpy(float))
         top = r.y_w.to_numpy(float)[:BEM_LEAST]
         must = {float(y_all[j]) for y in top for j in np.flatnonzero(np.abs(y_all - y) <= 0.1 * 1.5 + 1e-9)}
-        ratio = 0.0
+        ratio, n_side = 0.0, 0
         for y, p_kp in zip(r.y_w.to_numpy(float), r.p_max_kp.to_numpy(float), strict=True):
             if y not in must and p_kp * ratio * BEM_RATIO_MARGIN <= best:
                 break
-            if n >= BEM_MOST:
+            if n_side >= BEM_MOST:
                 break
             maps = pressure_maps(table, float(y), side, load=load, model="bem")
-            n += 1
+            n, n_side = n + 1, n_side + 1
             p = max((float(np.max(m.pressure)) for m in maps), default=0.0)
             ratio = max(ratio, p / p_kp)
             if p > best:
@@ -256,19 +257,12 @@ def peak_pressure(table, load: float, y_end: float) -> PeakPressure:
     return PeakPressure(float(rows.p_max_kp.max()), best, at, n, fine)
 
 
-def _worn_peak(lp: LoadedProblem) -> PeakPressure:
-    """The original (worn) rails' peak pressures at the verification load (computed once per process)."""
-    key = ("worn_peak", str(lp.path))
-    if key not in _WORKER:
-        from rpo.contact.sweep import contact_sweep
+def verify_optimum(lp: LoadedProblem, result: NLPResult, worn: PeakPressure) -> dict:
+    """Design and verify one optimum (rpo design's chain, KP over the range, BEM where the peak can be).
 
-        original = contact_sweep(lp.pair(), lp.sweep())
-        _WORKER[key] = peak_pressure(original, lp.problem.verify.load, lp.problem.design.y_end)
-    return _WORKER[key]  # type: ignore[return-value]
-
-
-def verify_optimum(lp: LoadedProblem, result: NLPResult) -> dict:
-    """Design and verify one optimum (rpo design's chain, KP over the range, BEM where the peak can be)."""
+    ``worn`` is the original (worn) rails' :func:`peak_pressure` at the verification load, the reference of the
+    stress goal.
+    """
     from rpo.problem.run import solve
 
     pr = lp.problem
@@ -277,7 +271,6 @@ def verify_optimum(lp: LoadedProblem, result: NLPResult) -> dict:
     table = run.verification.table
     peak = peak_pressure(table, pr.verify.load, pr.design.y_end)
     p_kp, p_bem = peak.kp, peak.bem
-    worn = _worn_peak(lp)
     profiles = {}
     for side, sr in run.design.rails.items():
         removal = np.interp(sr.profile.y, sr.y, sr.removal, left=0.0, right=0.0)
@@ -333,11 +326,12 @@ def _row(point: SweepPoint, res: NLPResult | None, ver: dict | None, error: str 
 
 
 def run_chain(
-    path: str, chain: list[SweepPoint], warm: WarmStart | None = None
+    path: str, chain: list[SweepPoint], worn: PeakPressure, warm: WarmStart | None = None
 ) -> list[tuple[dict, dict | None, WarmStart | None]]:
     """Solve and verify the points of one chain in order, each warm-started from the previous one.
 
-    ``warm`` starts the first point (e.g. the weighted-sum optimum nearest to an ε chain's first level).
+    ``worn``: the worn rails' peak pressures (:func:`verify_optimum`); ``warm`` starts the first point (e.g. the
+    weighted-sum optimum nearest to an ε chain's first level).
     Returns ``(row, profiles, warm start)`` per point (``None`` where the point failed).
     """
     lp, nlp = _nlp_of(path)
@@ -352,7 +346,7 @@ def run_chain(
                 continue
             warm = res.warm_start
             t0 = time.perf_counter()
-            ver = verify_optimum(lp, res)
+            ver = verify_optimum(lp, res, worn)
             row = _row(point, res, ver)
             row["verify_time_s"] = time.perf_counter() - t0
             out.append((row, ver["profiles"], warm))
@@ -374,6 +368,7 @@ def _worker_signals() -> None:
 def _run_all(
     path: str,
     groups: list[list[SweepPoint]],
+    worn: PeakPressure | None,
     workers: int,
     scheduler: str | None,
     progress,
@@ -386,7 +381,9 @@ def _run_all(
         from distributed import Client
 
         with Client(scheduler) as client:
-            futures = [client.submit(run_chain, path, g, w, pure=False) for g, w in zip(groups, starts, strict=True)]
+            futures = [
+                client.submit(run_chain, path, g, worn, w, pure=False) for g, w in zip(groups, starts, strict=True)
+            ]
             for fut in futures:
                 res = fut.result()
                 results += res
@@ -394,7 +391,7 @@ def _run_all(
         return results
     if workers <= 1:
         for g, w in zip(groups, starts, strict=True):
-            res = run_chain(path, g, w)
+            res = run_chain(path, g, worn, w)
             results += res
             progress(len(res), total)
         return results
@@ -402,7 +399,7 @@ def _run_all(
     # failed point and go on); the parent handles it, and on any interruption ends the workers at once
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_signals)
     try:
-        futures = [pool.submit(run_chain, path, g, w) for g, w in zip(groups, starts, strict=True)]
+        futures = [pool.submit(run_chain, path, g, worn, w) for g, w in zip(groups, starts, strict=True)]
         for fut in as_completed(futures):
             res = fut.result()
             results += res
@@ -433,25 +430,32 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
     workers = cfg.workers if workers is None else workers
     progress = progress or (lambda *_: None)
     path = str(Path(lp.path).resolve())
-    goal, own = None, None
+    goal, own, original = None, None, None
     if cfg.goal_constraints:
         from rpo.problem.run import solve
 
         # the problem's own design: how much of the RRD-error budget its load compensation spends (if it
         # cannot be designed, the whole budget is taken; the verification still decides every goal)
         try:
-            own = solve(lp, progress=lambda *_: None).summary["rrd_error_pct"]
+            own_run = solve(lp, progress=lambda *_: None)
+            own, original = own_run.summary["rrd_error_pct"], own_run.original
         except SolveError:
             own = None
         goal = goal_epsilon(lp, 0.0 if own is None else own)
+    if original is None:
+        from rpo.contact.sweep import contact_sweep
+
+        original = contact_sweep(lp.pair(), lp.sweep())
+    # the reference of every point's stress goal, found once (the workers receive it)
+    worn = peak_pressure(original, lp.problem.verify.load, lp.problem.design.y_end)
     points = sweep_points(lp, goal)
     n_chains = max(workers, 1)
     t_own = time.perf_counter() - t0
-    results = _run_all(path, chains(points, n_chains), workers, scheduler, progress)
+    results = _run_all(path, chains(points, n_chains), worn, workers, scheduler, progress)
     t_weighted = time.perf_counter() - t0 - t_own
     groups, starts = epsilon_chains(lp, results, n_chains, goal)
     if groups:
-        results += _run_all(path, groups, workers, scheduler, progress, starts)
+        results += _run_all(path, groups, worn, workers, scheduler, progress, starts)
     rows = [r for r, _, _ in results]
     profiles = {r["id"]: p for r, p, _ in results if p is not None}
     chosen = {r["id"]: r.pop("chosen") for r in rows if "chosen" in r}
@@ -499,7 +503,6 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
         "workers": workers,
         "scheduler": scheduler,
     }
-    worn = _worn_peak(lp)
     summary["worn_p_max"] = {
         "kp_mpa": worn.kp,
         "bem_mpa": worn.bem,

@@ -295,7 +295,9 @@ def solve(lp: LoadedProblem, progress=print, chosen: tuple | None = None) -> Des
     summary.update(_loaded_summary(loaded, target, inside))
     summary["goals"].update(_loaded_goals(g, summary))
     if pr.verify.loaded_bem_step is not None:
-        summary["loaded_bem"] = _bem_check(design, y_w, target, y_end, loads, pr.verify.loaded_bem_step, progress)
+        summary["loaded_bem"] = _bem_check(
+            design, y_w, target, y_end, loads, pr.verify.loaded_bem_step, pr.design.gap_tolerance, progress
+        )
     summary["timings_s"]["loaded_verification"] = time.perf_counter() - t_loaded
     return DesignRun(design, ver, original, target, summary, loaded)
 
@@ -315,8 +317,12 @@ def _loaded_summary(loaded: dict[float, LoadedContactTable], target: np.ndarray,
     return {"rrd_error_pct_loaded": f1, "conicity_3mm_loaded": con, "conformal_positions": sorted(conformal)}
 
 
-def _bem_check(design: RailDesign, y_w, target, y_end: float, loads, step: float, progress) -> dict:
+def _bem_check(
+    design: RailDesign, y_w, target, y_end: float, loads, step: float, gap_tolerance: float, progress
+) -> dict:
     """The loaded check with the half-space BEM (the reference of the KP figures), every ``step`` mm of y_w.
+
+    The rigid contact on that grid is swept with the problem's ``gap_tolerance`` [mm], as the verification is.
 
     f1 is the trapezoidal rule on that coarser grid against the requirement (docs/loaded_contact.md).
     """
@@ -324,7 +330,7 @@ def _bem_check(design: RailDesign, y_w, target, y_end: float, loads, step: float
     centre = int(np.argmin(np.abs(y_w)))
     sub = np.unique(np.concatenate([np.arange(centre, -1, -k), np.arange(centre, y_w.size, k)]))
     ys = y_w[sub]
-    table = contact_sweep(design.new_pair(), ys)
+    table = contact_sweep(design.new_pair(), ys, gap_tolerance=gap_tolerance)
     inside = np.abs(ys) <= y_end + 1e-9
     out = {"y_w_step_mm": float(ys[1] - ys[0]), "grid_mm": 0.2, "rrd_error_pct_loaded": {}, "conicity_3mm_loaded": {}}
     conformal = set()
@@ -478,7 +484,7 @@ def write(run: DesignRun, lp: LoadedProblem, folder: Path) -> None:
     )
     plotting.save(plotting.removal(design), folder / "removal.png")
     if pr.verify.stress:
-        from rpo.stress import stress_sweep
+        from rpo.stress import main_contacts, stress_sweep
 
         ts = time.perf_counter()
         so = stress_sweep(original, load=pr.verify.load, models=("hertz", "kp")).to_dataframe()
@@ -493,14 +499,12 @@ def write(run: DesignRun, lp: LoadedProblem, folder: Path) -> None:
             ),
             folder / "stress.png",
         )
-        inside_o = so[(so.contact == 0) & (so.y_w.abs() <= y_end)]
-        inside_n = sn[(sn.contact == 0) & (sn.y_w.abs() <= y_end)]
         run.summary["warnings"] += warn(
             pressure_warnings(so, "original rails: ") + pressure_warnings(sn, "designed rails: ")
         )
         run.summary["p_max_kp_mpa"] = {
-            "original": float(inside_o.p_max_kp.max()),
-            "designed": float(inside_n.p_max_kp.max()),
+            "original": float(main_contacts(so, y_end).p_max_kp.max()),
+            "designed": float(main_contacts(sn, y_end).p_max_kp.max()),
         }
     run.summary["timings_s"]["stress_verification"] = t_stress
     run.summary["timings_s"]["files_and_figures"] = time.perf_counter() - t0 - t_stress

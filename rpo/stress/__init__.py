@@ -14,7 +14,15 @@ from rpo.contact.halfspace import HalfSpaceContact, solve_normal
 from rpo.contact.hertz import HertzContact, hertz, hertz_validity, wheel_rail_curvatures
 from rpo.contact.kik_piotrowski import EPSILON, KPContact, kik_piotrowski
 from rpo.contact.materials import DEFAULT_WHEEL_LOAD, STEEL, Material, contact_modulus
-from rpo.stress.sweep import MODELS, PressureMap, StressTable, pressure_maps, share_load, stress_sweep
+from rpo.stress.sweep import (
+    MODELS,
+    PressureMap,
+    StressTable,
+    main_contacts,
+    pressure_maps,
+    share_load,
+    stress_sweep,
+)
 
 __all__ = [
     "DEFAULT_WHEEL_LOAD",
@@ -32,6 +40,7 @@ __all__ = [
     "hertz",
     "hertz_validity",
     "kik_piotrowski",
+    "main_contacts",
     "pressure_maps",
     "share_load",
     "solve_normal",

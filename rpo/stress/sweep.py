@@ -248,6 +248,12 @@ class StressTable:
         return pd.DataFrame({name: getattr(self, name) for name in self.COLUMNS})
 
 
+def main_contacts(frame: pd.DataFrame, y_end: float) -> pd.DataFrame:
+    """The rows of a :meth:`StressTable.to_dataframe` frame that hold each rail's main contact
+    (``contact == 0``) within the design range ``|y_w| <= y_end`` [mm] (the nodes at ``±y_end`` included)."""
+    return frame[(frame.contact == 0) & (frame.y_w.abs() <= y_end + 1e-9)]
+
+
 # -- the per-side pipeline ------------------------------------------------------------------------------
 
 

@@ -1,9 +1,12 @@
 """Splice a designed rail segment into the stock rail, keeping the wheel clear; removal depth and checks.
 
 Beyond both ends of the designed band the new rail follows the lowest wheel
-surface of all traced wheelset poses (:func:`wheel_envelope`; on the band it
-*is* the design, since a rail is the envelope of its wheel's positions),
-lowered by a clearance that grows from 0 at the band end over a ramp length.
+surface of the wheelset poses of the design range, up to :data:`RESERVE` beyond
+it (:func:`wheel_envelope`; on the band it *is* the design, since a rail is the
+envelope of its wheel's positions), lowered by a clearance that grows from 0 at
+the band end over a ramp length. Poses traced farther out (the tracing margin)
+shape the band's ends but are not kept clear: a wheelset beyond the design
+range may meet the stock gauge face with its flange (ordinary flange contact).
 That curve ``E`` and the stock rail ``f`` are joined by a smooth minimum::
 
     z_new = E - ψ(E - f),   ψ' = S5((x + δ) / 2δ),  ψ(-δ) = 0
@@ -51,7 +54,9 @@ __all__ = [
     "convexity_check",
     "concave_intervals",
     "wheel_envelope",
+    "cleared_range",
     "rounding_radius",
+    "RESERVE",
     "TRANSITIONS",
     "BLEND",
 ]
@@ -72,6 +77,12 @@ CONCAVE_TOLERANCE = 1e-4
 #: the rail beyond the band is kept this many gap tolerances under the lowest wheel surface, so that a
 #: wheel position that runs along that surface stays outside the secondary-contact tolerance
 CLEARANCE_FACTOR = 2.0
+#: the wheels are kept clear of the new rail for wheelset positions up to this much beyond the design range,
+#: whatever the tracing margin [mm]: at y_end itself the flange-side wheel then clears the (cut) gauge face by
+#: the flank's slope times this reserve -- ~0.7 mm vertically on LMA's 70 deg flank, 5 times the flagship's
+#: loaded approach at y_w = 12 mm and 83.4 kN (0.144 mm), so that the service load does not press a second
+#: patch onto the gauge face at the end of the design range (with the 2 gap tolerances alone, 0.02 mm, it would)
+RESERVE = 0.25
 #: wheel sampling of the clearance check [mm]
 CLEARANCE_STEP = 0.1
 #: convex corners of the spliced rail are rounded to this fraction of the sharpest arc it should keep (the traced
@@ -302,6 +313,12 @@ def _smooth_min(E: np.ndarray, f: np.ndarray, delta: float = BLEND) -> np.ndarra
     return E - psi
 
 
+def _rows(trace: DesignTrace, y_range: tuple[float, float] | None) -> np.ndarray:
+    """Indices of the traced poses with ``y_w`` in ``y_range`` [mm] (all of them for ``None``)."""
+    lo, hi = (trace.y_w[0], trace.y_w[-1]) if y_range is None else y_range
+    return np.nonzero((trace.y_w >= lo - 1e-9) & (trace.y_w <= hi + 1e-9))[0]
+
+
 def _wheel_points(geometry: DesignGeometry, side: Side):
     """Wheel samples (field end to flange tip) in the wheelset frame, and their wheel coordinates."""
     wheel = geometry.wheel(side)
@@ -323,12 +340,25 @@ def _wheel_in_rail_frame(trace: DesignTrace, side: Side, geometry: DesignGeometr
     return q, yr, zr
 
 
-def wheel_envelope(trace: DesignTrace, side: Side, geometry: DesignGeometry, y: np.ndarray) -> np.ndarray:
-    """Lowest wheel surface over all traced poses at rail positions ``y``, rail frame [mm] (``inf`` off the wheels).
+def cleared_range(y_range: tuple[float, float]) -> tuple[float, float]:
+    """Wheelset positions whose wheels the splice keeps clear: the design range ``y_range`` and :data:`RESERVE`
+    beyond each end [mm]."""
+    return y_range[0] - RESERVE, y_range[1] + RESERVE
 
-    On the band this is the designed rail itself (a rail is the envelope of
-    its wheel's positions); beyond the band, the surfaces of the extreme
-    poses: the highest rail that no traced wheel position cuts into. Each
+
+def wheel_envelope(
+    trace: DesignTrace,
+    side: Side,
+    geometry: DesignGeometry,
+    y: np.ndarray,
+    y_range: tuple[float, float] | None = None,
+) -> np.ndarray:
+    """Lowest wheel surface over the traced poses in ``y_range`` at rail positions ``y``, rail frame [mm].
+
+    ``inf`` off the wheels; ``y_range`` [mm], default every traced pose. On
+    the band this is the designed rail itself (a rail is the envelope of its
+    wheel's positions); beyond the band, the surfaces of the extreme poses:
+    the highest rail that no wheel position of ``y_range`` cuts into. Each
     pose maps the wheel profile ``(q, w(q))`` affinely into the rail frame;
     the wheel point above each ``y`` is found by Newton's method on that map
     and the profile's spline (exact to the spline, so the envelope is smooth).
@@ -337,12 +367,13 @@ def wheel_envelope(trace: DesignTrace, side: Side, geometry: DesignGeometry, y: 
     probe = np.linspace(wheel.y_min, wheel.y_max, 4001)
     tip = float(probe[int(np.argmax(wheel.height(probe)))])
     wp, rp = geometry.wheel_placement(side), geometry.rail_placement(side)
-    n = trace.y_w.size
-    roll, z_w = trace.roll[:, None], trace.z_w[:, None]
+    rows = _rows(trace, y_range)
+    n = rows.size
+    y_w, roll, z_w = trace.y_w[rows, None], trace.roll[rows, None], trace.z_w[rows, None]
 
     def to_rail(q, w):
         Yp, Zp = wp.to_wheelset(q, w)
-        return rp.to_rail(*wheelset_to_track(Yp, Zp, trace.y_w[:, None], roll, z_w))
+        return rp.to_rail(*wheelset_to_track(Yp, Zp, y_w, roll, z_w))
 
     zero, one = np.zeros((n, 1)), np.ones((n, 1))
     b1, b2 = to_rail(zero, zero)
@@ -491,8 +522,7 @@ def second_contacts(
     list of SecondContact
         At most the closest one per pose.
     """
-    lo, hi = (trace.y_w[0], trace.y_w[-1]) if y_range is None else y_range
-    rows = np.nonzero((trace.y_w >= lo - 1e-9) & (trace.y_w <= hi + 1e-9))[0][::stride]
+    rows = _rows(trace, y_range)[::stride]
     q, yr, zr = _wheel_in_rail_frame(trace, side, geometry, rows)
     on = (yr > rail.y_min) & (yr < rail.y_max)
     gap = np.where(on, zr - rail.height(np.clip(yr, rail.y_min, rail.y_max)), np.inf)
@@ -535,7 +565,9 @@ def splice_rail(
     name : str, optional
         Name of the new profile.
     y_range : (float, float), optional
-        Design range for the clearance check [mm]; default the traced range.
+        Design range [mm]: the wheels of its poses and of the poses up to :data:`RESERVE` beyond it are kept
+        clear (:func:`cleared_range`), those of the design range are checked (:func:`second_contacts`);
+        default the traced range (every traced pose kept clear).
     gap_tolerance : float
         Clearance required away from the designed contact [mm].
     max_removal : float, optional
@@ -555,11 +587,11 @@ def splice_rail(
 
     Notes
     -----
-    Beyond the band the new rail follows the lowest wheel surface of all traced
-    poses (:func:`wheel_envelope`) lowered by a clearance growing from 0 to
+    Beyond the band the new rail follows the lowest wheel surface of the poses
+    of ``y_range`` and :data:`RESERVE` beyond it (:func:`wheel_envelope`) lowered by a clearance growing from 0 to
     ``CLEARANCE_FACTOR`` gap tolerances over the ramp length (cubic smoothstep), joined to the
-    stock by the smooth minimum: it removes metal only where a wheel of the
-    traced range would otherwise come within the clearance of the rail (the
+    stock by the smooth minimum: it removes metal only where a wheel of those
+    positions would otherwise come within the clearance of the rail (the
     gauge face in front of the flange root, a field shoulder under the wheel's
     field side). Each end's ramp is at most the length that keeps the band end's
     relative curvature (:func:`_longest_ramps`); among the lengths of :data:`TRANSITIONS`
@@ -582,7 +614,8 @@ def splice_rail(
     yy = np.arange(stock.y_min, stock.y_max, SPLICE_STEP)
     envelope = np.full(yy.shape, np.inf)  # the band itself is the design
     beyond = (yy < ua) | (yy > ub)
-    envelope[beyond] = wheel_envelope(trace, side, geometry, yy[beyond])
+    cleared = None if y_range is None else cleared_range(y_range)
+    envelope[beyond] = wheel_envelope(trace, side, geometry, yy[beyond], cleared)
     clear = CLEARANCE_FACTOR * gap_tolerance
     radius = rounding_radius(trace, side)
 

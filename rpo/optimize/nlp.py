@@ -45,6 +45,7 @@ from rpo.design.dae import DesignDAE
 from rpo.design.integrate import WheelRange, default_wheel_range, trace_design
 from rpo.design.kinematics import DesignGeometry, profile_spline
 from rpo.design.pipeline import least_removal_trace
+from rpo.design.splice import cleared_range
 from rpo.design.targets import BandTarget, RRDTarget
 from rpo.errors import SolveError
 from rpo.optimize.contact_state import CONTACT_STATE_OUTPUTS, contact_state, smooth_pos
@@ -327,6 +328,25 @@ def _full(minus: ca.MX, plus: ca.MX) -> ca.MX:
     return ca.horzcat(minus[:, list(range(n - 1, 0, -1))], plus)
 
 
+def flange_side_poses(t: np.ndarray, edge: float) -> tuple[list[int], int | None, float]:
+    """The grid poses ``0 <= t <= edge`` (``t = ±y_w`` towards one rail's flange) and the edge pose between them.
+
+    Returns ``(k, outer, a)``: the indices ``k`` of those poses, ordered by ``t`` (last the largest), and, when
+    ``edge`` [mm] falls strictly between the grid poses ``k[-1]`` and the next one, that one's index ``outer``
+    and the interpolation weight ``a = (edge - t[k[-1]]) / (t[outer] - t[k[-1]])`` (else ``None``, 0). The
+    splice traces on a finer grid than the NLP's and keeps the wheels of ``|y_w| <= edge`` clear exactly
+    (:func:`rpo.design.splice.cleared_range`); the gap of its edge pose is, to second order in the grid step,
+    the linear interpolation of the gaps of the two grid poses around it.
+    """
+    inside = np.flatnonzero((t >= 0.0) & (t <= edge + 1e-9))
+    k = inside[np.argsort(t[inside])].tolist()
+    beyond = np.flatnonzero(t > edge + 1e-9)
+    if not beyond.size or abs(t[k[-1]] - edge) <= 1e-9:
+        return k, None, 0.0
+    outer = int(beyond[np.argmin(t[beyond])])
+    return k, outer, float((edge - t[k[-1]]) / (t[outer] - t[k[-1]]))
+
+
 class DesignNLP:
     """The NLP of one design problem (built once; solved for many weights / ε / starts).
 
@@ -353,8 +373,9 @@ class DesignNLP:
     max_contact_angle : float
         The contact may run up the flange root to this angle [rad] (``design.max_contact_angle``).
     max_gauge_widening : float, optional
-        Largest gauge widening per rail [mm] (``grinding.max_gauge_widening``): no traced wheel pose may come
-        within ``clearance`` of the stock rail's gauge face at that widening (:meth:`_gauge_rows`).
+        Largest gauge widening per rail [mm] (``grinding.max_gauge_widening``): no wheel pose the splice keeps
+        clear (the design range and ``RESERVE`` beyond it) may come within ``clearance`` of the stock rail's
+        gauge face at that widening (:meth:`_gauge_rows`).
     clearance : float
         The splice's clearance under the wheels beyond the band [mm] (``CLEARANCE_FACTOR`` gap tolerances).
     """
@@ -656,34 +677,41 @@ class DesignNLP:
         return terms, cons
 
     def _gauge_rows(self, o, y, shift) -> list[ca.MX]:
-        """Gauge widening within its limit: the traced wheels clear the stock's gauge face at the limit.
+        """Gauge widening within its limit: the wheels the splice keeps clear clear the stock's gauge face there.
 
         ``rpo.design.pipeline.gauge_widening`` measures the new gauge point at the track's gauge depth below the
-        stock's top (canted frame). The splice cuts the gauge face back where a wheel of the traced range would
-        come within ``clearance`` of it, so the widening stays within ``W`` only if every flange-side pose
-        (``y_w >= 0`` for the left rail, ``<= 0`` for the right) keeps ``clearance`` above the point ``W``
-        field-ward of the stock's gauge point, the design lifted by the least-removal ``shift`` as in the
-        removal rows. A necessary condition (the splice's convex join may cut a little more); rows in 0.01 mm.
+        stock's top (canted frame). The splice cuts the gauge face back where a wheel of the design range or of
+        ``RESERVE`` beyond it (:func:`rpo.design.splice.cleared_range`; not the rest of the tracing margin)
+        would come within ``clearance`` of it, so the widening stays within ``W`` only if every such
+        flange-side pose (``0 <= y_w`` for the left rail, ``y_w <= 0`` for the right) keeps ``clearance`` above
+        the point ``W`` field-ward of the stock's gauge point, the design lifted by the least-removal ``shift``
+        as in the removal rows. A necessary condition (the splice's convex join may cut a little more); rows in
+        0.01 mm.
         """
         cs = contact_state(self.dae, self.geometry)
         track = self.pair.track
         cant = 0.0 if self.pair.placement == "assembled" else track.cant
         c, sn = np.cos(cant), np.sin(cant)
+        lo, hi = cleared_range((-self.y_end, self.y_end))
         rows = []
-        for side, sigma in zip(SIDES, (1.0, -1.0), strict=True):
+        for side, sigma, edge in zip(SIDES, (1.0, -1.0), (hi, -lo), strict=True):
             yg, top = gauge_point(self.pair.rail(side), cant, track.gauge_depth)
             yc, zc = yg - self.max_gauge_widening + GAUGE_MARGIN, top - track.gauge_depth
             pu, pz = yc * c - zc * sn, yc * sn + zc * c
-            k = np.flatnonzero(sigma * y >= 0).tolist()
-            n = len(k)
+            k, outer, a = flange_side_poses(sigma * y, edge)
+            poses = k + ([outer] if outer is not None else [])
+            n = len(poses)
             gap = cs.gap[side].map(n)(
                 ca.DM.ones(1, n) * pu,
                 ca.DM.ones(1, n) * pz,
-                ca.DM(y[k]).T,
-                o["roll"][:, k],
-                o["z_w"][:, k] + shift,
+                ca.DM(y[poses]).T,
+                o["roll"][:, poses],
+                o["z_w"][:, poses] + shift,
                 ca.repmat(o["p_plus"], 1, n),
             )
+            if outer is not None:
+                # the pose at the edge itself, between the grid poses k[-1] and outer: the gap interpolated
+                gap = ca.horzcat(gap[:, : len(k)], (1.0 - a) * gap[:, len(k) - 1] + a * gap[:, len(k)])
             rows.append(((gap - self.clearance) / 0.01).T)
         return rows
 

@@ -20,11 +20,11 @@
 # error rises to ~0.8 % and the loaded one at 83.4 kN falls from ~4.1 % to ~3.5 % (KP).
 #
 # Grinding limits: the LMA flange meets the worn gauge face at y_w = 9.1 mm; keeping it clear up
-# to 12 mm (plus the 0.25 mm tracing margin) needs the gauge face cut back behind the flange
-# flank -- 2.8 mm deep (normal) at y = 33 mm, a gauge widening of 1.98 mm per rail at 16 mm.  That
-# is the physics of a ±12 mm design on this pair, so the removal limit is 3 mm and the gauge
-# widening limit 2 mm per rail (1435 -> ~1439 mm); on the crown and tread the removal stays
-# below 0.3 mm.
+# to 12 mm (plus the splice's 0.25 mm reserve, whatever design.margin) needs the gauge face cut
+# back behind the flange flank -- 2.8 mm deep (normal) at y = 33 mm, a gauge widening of 1.98 mm
+# per rail at 16 mm.  That is the physics of a ±12 mm design on this pair, so the removal limit
+# is 3 mm and the gauge widening limit 2 mm per rail (1435 -> ~1439 mm); on the crown and tread
+# the removal stays below 0.3 mm.
 schema_version: 1
 name: lma_cn60_worn
 description: LMA on worn CN60 1:40, gauge 1435 (16 mm), flange-back 1353, r0 430 mm

@@ -78,10 +78,11 @@ CONCAVE_TOLERANCE = 1e-4
 #: wheel position that runs along that surface stays outside the secondary-contact tolerance
 CLEARANCE_FACTOR = 2.0
 #: the wheels are kept clear of the new rail for wheelset positions up to this much beyond the design range,
-#: whatever the tracing margin [mm]: at y_end itself the flange-side wheel then clears the (cut) gauge face by
-#: the flank's slope times this reserve -- ~0.7 mm vertically on LMA's 70 deg flank, 5 times the flagship's
-#: loaded approach at y_w = 12 mm and 83.4 kN (0.144 mm), so that the service load does not press a second
-#: patch onto the gauge face at the end of the design range (with the 2 gap tolerances alone, 0.02 mm, it would)
+#: whatever the tracing margin [mm]: the wheel at y_end itself then stays off the gauge face cut for the wheel
+#: at y_end + RESERVE -- on the flagship 0.245 mm (vertically, at margin 1.5 mm), 1.7 times its loaded approach at
+#: y_w = 12 mm and 83.4 kN (0.144 mm); with the 2 gap tolerances alone (0.02 mm) the service load would press a
+#: second patch onto the gauge face at the end of the design range (the shipped flagship's loaded contact runs onto
+#: the flange from y_w = 12.3 mm)
 RESERVE = 0.25
 #: wheel sampling of the clearance check [mm]
 CLEARANCE_STEP = 0.1

@@ -88,7 +88,7 @@ def test_design_range_and_reserve_stay_clear_beyond_only_flange_contact(flagship
     pair, pr, d = flagship_designs
     geometry = DesignGeometry(pair)
     tol = pr.design.gap_tolerance
-    for margin, design in d.items():
+    for design in d.values():
         for side in ("left", "right"):
             rail = design.rails[side].profile
             # every wheel of the design range and of the reserve beyond it stays a gap tolerance clear of the

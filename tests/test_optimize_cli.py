@@ -37,6 +37,9 @@ def test_optimize_writes_design_outputs_and_nlp_json(tmp_path):
     [
         ("lma_cn60_worn.yaml", ("    centre: 8.5\n", "    centre: 4.0\n")),  # failed before the screening (exit 3)
         ("s1002_60e1.yaml", ("", "")),  # as shipped (automatic clearance ramps of the splice)
+        # refused before the splice cleared only the design range (+ its reserve): the ±13.5 mm poses' flanges
+        # needed the gauge face cut 2.25 mm deeper than the 2 mm widening limit (exit 4)
+        ("lma_cn60_worn.yaml", ("  margin: 0.25\n", "  margin: 1.5\n")),
     ],
 )
 def test_optimize_meets_every_goal_from_a_failing_start(tmp_path, problem, edit):

@@ -698,8 +698,11 @@ def cmd_pareto(a: argparse.Namespace) -> Path:
     state: dict = {}
 
     def bar(done: int, total: int) -> None:
-        if "bar" not in state or state["bar"].total != total:
+        if done == 0:  # a stage of the sweep starts (weighted sum, then ε-constraint)
+            if "bar" in state:
+                state["bar"].close()
             state["bar"] = ProgressBar("sweep points", total)
+            return
         state["bar"](done)
 
     run = run_pareto_command(lp, out, a.workers, a.scheduler, bar=bar)

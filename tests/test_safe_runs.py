@@ -277,7 +277,31 @@ def test_an_interrupt_a_library_swallows_still_ends_the_run(tmp_path, monkeypatc
     assert list(tmp_path.iterdir()) == []
 
 
-def _slow_chain(path, group, worn, warm=None):
+def _ticking_chain(path, group, worn, warm=None, tick=None):
+    import time
+
+    import rpo.problem.pareto as pareto
+
+    tick = tick if tick is not None else pareto._WORKER.get("tick")
+    for _ in group:
+        time.sleep(0.3)
+        tick.put(1)
+    return [({"id": g}, None, None) for g in group]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_pareto_progress_is_told_per_point_not_per_chain(monkeypatch, workers):
+    # a long sweep must show progress while its chains run: one call when the stage starts, then one per point
+    import rpo.problem.pareto as pareto
+
+    monkeypatch.setattr(pareto, "run_chain", _ticking_chain)
+    calls = []
+    rows = pareto._run_all("unused.yaml", [[1, 2, 3], [4, 5]], None, workers, None, lambda n, t: calls.append((n, t)))
+    assert sorted(r["id"] for r, _, _ in rows) == [1, 2, 3, 4, 5]
+    assert calls[0] == (0, 5) and sum(n for n, _ in calls) == 5 and len(calls) == 1 + 5
+
+
+def _slow_chain(path, group, worn, warm=None, tick=None):
     import time
 
     time.sleep(60)

@@ -29,9 +29,11 @@ tolerances are flagged (``disagrees``).
 
 from __future__ import annotations
 
+import multiprocessing
+import queue
 import signal
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -119,6 +121,9 @@ CONICITY_EPSILON = 1e-4
 TERM_RESOLUTION = {"f_rrd": 1e-3, "f_conicity": 1e-5, "f_stress": 1e-3, "f_removal": 1e-2}
 #: the stress goal of a usable design: largest BEM p_max (both cell sizes) this far below the worn rail's [%]
 STRESS_GOAL_PCT = 10.0
+
+#: how often the parent looks for finished points while the workers run [s]
+PROGRESS_POLL_S = 0.5
 
 _WORKER: dict[str, object] = {}
 
@@ -326,43 +331,74 @@ def _row(point: SweepPoint, res: NLPResult | None, ver: dict | None, error: str 
 
 
 def run_chain(
-    path: str, chain: list[SweepPoint], worn: PeakPressure, warm: WarmStart | None = None
+    path: str, chain: list[SweepPoint], worn: PeakPressure, warm: WarmStart | None = None, tick=None
 ) -> list[tuple[dict, dict | None, WarmStart | None]]:
     """Solve and verify the points of one chain in order, each warm-started from the previous one.
 
     ``worn``: the worn rails' peak pressures (:func:`verify_optimum`); ``warm`` starts the first point (e.g. the
-    weighted-sum optimum nearest to an ε chain's first level).
+    weighted-sum optimum nearest to an ε chain's first level); ``tick.put(1)`` after every point (progress; in a
+    local worker process, the queue its initializer was given).
     Returns ``(row, profiles, warm start)`` per point (``None`` where the point failed).
     """
     lp, nlp = _nlp_of(path)
+    tick = tick if tick is not None else _WORKER.get("tick")
     out = []
     for point in chain:
-        try:
-            res = nlp.solve(point.weights, point.epsilon, warm=warm, trust_region=warm is None)
-            if res.max_violation > 1e-4:
-                row = _row(point, res, None)
-                row["status"] = f"infeasible ({res.status}, violation {res.max_violation:.2g})"
-                out.append((row, None, None))
-                continue
-            warm = res.warm_start
-            t0 = time.perf_counter()
-            ver = verify_optimum(lp, res, worn)
-            row = _row(point, res, ver)
-            row["verify_time_s"] = time.perf_counter() - t0
-            out.append((row, ver["profiles"], warm))
-        except Exception as e:  # noqa: BLE001 - one point's failure (any stage) is recorded, the sweep goes on
-            kind = "" if isinstance(e, RpoError) else f"{type(e).__name__}: "
-            out.append((_row(point, None, None, kind + str(e).splitlines()[0][:120]), None, None))
+        out.append(_chain_point(lp, nlp, point, worn, warm))
+        if out[-1][2] is not None:  # a failed point leaves the next one the previous warm start
+            warm = out[-1][2]
+        if tick is not None:
+            tick.put(1)
     return out
 
 
-def _worker_signals() -> None:
-    """In a worker: ignore SIGINT (the parent handles it) and let SIGTERM end the process.
+def _chain_point(
+    lp: LoadedProblem, nlp: DesignNLP, point: SweepPoint, worn: PeakPressure, warm: WarmStart | None
+) -> tuple[dict, dict | None, WarmStart | None]:
+    """One point of a chain: Ipopt (warm-started), then the independent verification; failures recorded."""
+    try:
+        res = nlp.solve(point.weights, point.epsilon, warm=warm, trust_region=warm is None)
+        if res.max_violation > 1e-4:
+            row = _row(point, res, None)
+            row["status"] = f"infeasible ({res.status}, violation {res.max_violation:.2g})"
+            return row, None, None
+        t0 = time.perf_counter()
+        ver = verify_optimum(lp, res, worn)
+        row = _row(point, res, ver)
+        row["verify_time_s"] = time.perf_counter() - t0
+        return row, ver["profiles"], res.warm_start
+    except Exception as e:  # noqa: BLE001 - one point's failure (any stage) is recorded, the sweep goes on
+        kind = "" if isinstance(e, RpoError) else f"{type(e).__name__}: "
+        return _row(point, None, None, kind + str(e).splitlines()[0][:120]), None, None
+
+
+def _worker_init(tick) -> None:
+    """In a worker: ignore SIGINT (the parent handles it), let SIGTERM end the process, keep the progress queue.
 
     Forked workers inherit the CLI's handlers, whose exceptions CasADi would swallow inside Ipopt callbacks.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _WORKER["tick"] = tick
+
+
+class _Tick:
+    """``put(n)``: ``n`` points of a stage done, told to ``progress(n, total)`` (a chain run in this process)."""
+
+    def __init__(self, progress, total: int) -> None:
+        self.progress, self.total = progress, total
+
+    def put(self, n: int) -> None:
+        self.progress(n, self.total)
+
+
+def _drain(ticks, progress, total: int) -> None:
+    """Tell ``progress`` the points the workers have finished since the last call."""
+    while True:
+        try:
+            progress(ticks.get_nowait(), total)
+        except queue.Empty:
+            return
 
 
 def _run_all(
@@ -377,6 +413,7 @@ def _run_all(
     results = []
     total = sum(len(g) for g in groups)
     starts = starts or [None] * len(groups)
+    progress(0, total)  # the stage starts (a progress bar's clock starts here)
     if scheduler:
         from distributed import Client
 
@@ -390,20 +427,23 @@ def _run_all(
                 progress(len(res), total)
         return results
     if workers <= 1:
+        tick = _Tick(progress, total)
         for g, w in zip(groups, starts, strict=True):
-            res = run_chain(path, g, worn, w)
-            results += res
-            progress(len(res), total)
+            results += run_chain(path, g, worn, w, tick)
         return results
     # the workers ignore SIGINT (a Ctrl-C reaches the whole process group, and CasADi would turn it into a
-    # failed point and go on); the parent handles it, and on any interruption ends the workers at once
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_signals)
+    # failed point and go on); the parent handles it, and on any interruption ends the workers at once. Each
+    # worker puts a tick on a queue after every point, which the parent turns into progress while it waits.
+    ticks = multiprocessing.get_context().Queue()
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(ticks,))
     try:
-        futures = [pool.submit(run_chain, path, g, worn, w) for g, w in zip(groups, starts, strict=True)]
-        for fut in as_completed(futures):
-            res = fut.result()
-            results += res
-            progress(len(res), total)
+        pending = {pool.submit(run_chain, path, g, worn, w) for g, w in zip(groups, starts, strict=True)}
+        while pending:
+            done, pending = wait(pending, timeout=PROGRESS_POLL_S, return_when=FIRST_COMPLETED)
+            _drain(ticks, progress, total)
+            for fut in done:
+                results += fut.result()
+        _drain(ticks, progress, total)
     except BaseException:
         for proc in list((pool._processes or {}).values()):
             proc.terminate()
@@ -423,7 +463,8 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
     scheduler : str, optional
         Address of an existing Dask scheduler (``tcp://host:port``); the points then run there.
     progress : callable, optional
-        ``progress(done_now, total)`` after every finished chain.
+        ``progress(done_now, total)`` as the points finish (``done_now = 0`` when a stage of ``total`` points
+        starts; per chain on a Dask cluster).
     """
     t0 = time.perf_counter()
     cfg = lp.problem.optimize.pareto

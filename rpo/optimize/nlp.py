@@ -10,8 +10,7 @@ Constraints (all scaled to order 1; ``j`` runs over the traced points of a rail,
 * removal ``0 <= z_stock(u_j) - z_j <= max_removal`` (vertical, in the rail frame;
   the normal depth is smaller, so the upper bound is conservative) — the stock rail
   is the CasADi spline of the worn profile;
-* convex ground head: the traced tangent angle turns clockwise, the curvature at most ``CONCAVE_TOLERANCE``
-  concave (:func:`convexity_rows`);
+* convex ground head: the traced tangent angle turns clockwise, ``∓ dθ/dy_w >= 0``;
 * monotone contact travel: ``du_L/dy_w >= 0``, ``du_R/dy_w <= 0`` (a stationary
   contact is allowed, a fold is not);
 * reachable ΔR*: the contacts stay on the tread / flange root
@@ -46,7 +45,7 @@ from rpo.design.dae import DesignDAE
 from rpo.design.integrate import WheelRange, default_wheel_range, trace_design
 from rpo.design.kinematics import DesignGeometry, profile_spline
 from rpo.design.pipeline import least_removal_trace
-from rpo.design.splice import CONCAVE_TOLERANCE, cleared_range
+from rpo.design.splice import cleared_range
 from rpo.design.targets import BandTarget, RRDTarget
 from rpo.errors import SolveError
 from rpo.optimize.contact_state import CONTACT_STATE_OUTPUTS, contact_state, smooth_pos
@@ -92,10 +91,6 @@ HESSIAN_DAMPING = 1e-2
 SCREEN_SEED = 20261215
 #: sharpness of the Kreisselmeier-Steinhauser aggregates of the pointwise constraints (rows of order 1)
 KS_RHO = 50.0
-#: unit of the convexity rows [rad per mm of y_w]; the KS aggregate's bias log(n)/ρ (~0.1 unit) lets the traced
-#: rail turn concave by at most 1e-5 / (du/dy_w) /mm beyond CONCAVE_TOLERANCE: 3e-4 /mm where a followed contact
-#: moves at 0.03 mm/mm, a radius of 3 m
-CONVEX_ROW_UNIT = 1e-4
 
 
 @contextmanager
@@ -124,23 +119,6 @@ def ks_block(rows: list[ca.MX]) -> tuple[ca.MX, np.ndarray, float]:
     expr = ca.vertcat(*[ks_min(r, KS_RHO) for r in rows])
     lower = np.array([-np.log(r.numel()) / KS_RHO for r in rows])
     return expr, lower, np.inf
-
-
-def convexity_rows(dtheta: ca.MX, du: ca.MX, side: str) -> ca.MX:
-    """Convex-head rows of one rail (``>= 0`` where the traced rail is convex) [CONVEX_ROW_UNIT].
-
-    The traced rail's curvature ``dθ/ds = (dθ/dy_w) / (du/dy_w √(1 + slope²))`` may be at most
-    ``CONCAVE_TOLERANCE`` concave; multiplied through by ``|du/dy_w|`` (the travel rows keep its sign; ``ds >= du``,
-    so using ``du`` is conservative), the bound holds the same where a followed contact nearly stops. The left
-    rail's contact moves to larger ``y`` and its tangent angle ``θ`` must decrease (right: mirrored).
-
-    Parameters
-    ----------
-    dtheta, du : casadi.MX or numpy.ndarray
-        ``dθ/dy_w`` [rad/mm] and ``du/dy_w`` [mm/mm] along the trace.
-    """
-    sgn = 1.0 if side == "left" else -1.0
-    return sgn * (-dtheta + CONCAVE_TOLERANCE * du) / CONVEX_ROW_UNIT
 
 
 def ks_min(v: ca.MX, rho: float) -> ca.MX:
@@ -663,13 +641,13 @@ class DesignNLP:
         # (KS <= min, so the aggregate is conservative by at most log(n) / ρ): a few rows instead of
         # thousands keep Ipopt's interior point (L-BFGS) from being held by their barrier terms
         cons["removal_max"] = ks_block([(max_removal - rem) / 0.01])
+        convex = ca.vertcat(-o["dtheta_left"][:, ins].T, o["dtheta_right"][:, ins].T)
         # monotone travel over the whole traced range: a fold in the margin breaks the splice (monotone_check)
         travel = ca.vertcat(o["du_left"].T, -o["du_right"].T)
+        m = len(ins)
         mt = y.size
         # convexity inside the design range (the margin only feeds the splice)
-        cons["convex"] = ks_block(
-            [convexity_rows(o[f"dtheta_{side}"][:, ins].T, o[f"du_{side}"][:, ins].T, side) for side in SIDES]
-        )
+        cons["convex"] = ks_block([convex[:m] / 1e-3 + 1.0, convex[m:] / 1e-3 + 1.0])
         cons["travel"] = ks_block([travel[:mt] / 0.1, travel[mt:] / 0.1])
         for side in SIDES:
             lo, hi = self.wheel_range.of(side)

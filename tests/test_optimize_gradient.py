@@ -50,10 +50,13 @@ def test_constraint_jacobian_matches_central_differences(flagship_nlp):
     # field side) the finite differences are not a reference
     scale = np.maximum(1.0, np.abs(fd))
     converged = np.all(np.abs(fd_h - fd_h2) <= 1e-3 * scale, axis=1)
-    # the two gauge-widening rows (after the five objective terms): their differences carry IDAS's noise on
-    # the wheelset height (z_w ~ 430 mm x 1e-10 / (h/2), ~1e-2 in the rows' 0.01 mm units, measured 2e-3):
-    # checked at that level against the step-h differences, and left out of the statistics below
-    gauge = 5 + np.arange(2)
+    # the gauge-widening and cut-depth rows (after the five objective terms): a wheel pose's gap to a fixed
+    # stock point, their differences carry IDAS's noise on the wheelset height (z_w ~ 430 mm x 1e-10 / (h/2),
+    # ~1e-2 in the rows' 0.01 mm units, measured 2e-3 and 3e-4): checked at that level against the step-h
+    # differences, and left out of the statistics below
+    blocks = np.array(["term"] * 5 + nlp.row_blocks)
+    gauge = np.flatnonzero((blocks == "gauge_widening") | (blocks == "cut_depth"))
+    assert gauge.size == 6
     assert np.max(np.abs(jac[gauge] - fd_h[gauge])) < 5e-3
     converged[gauge] = False
     assert converged.sum() > 0.9 * (converged.size - gauge.size)

@@ -45,7 +45,7 @@ from rpo.design.dae import DesignDAE
 from rpo.design.integrate import WheelRange, default_wheel_range, trace_design
 from rpo.design.kinematics import DesignGeometry, profile_spline
 from rpo.design.pipeline import least_removal_trace
-from rpo.design.splice import cleared_range
+from rpo.design.splice import BLEND, TRANSITIONS, cleared_range
 from rpo.design.targets import BandTarget, RRDTarget
 from rpo.errors import SolveError
 from rpo.optimize.contact_state import CONTACT_STATE_OUTPUTS, contact_state, smooth_pos
@@ -85,6 +85,8 @@ HESSIAN_OPTIONS = {
 #: the gauge-widening rows keep the flange this much inside the limit: the splice's convex join and clearance
 #: ramp cut a little more than the flange envelope (measured on the flagship: 2.003 mm at an NLP limit of 2.0)
 GAUGE_MARGIN = 0.01
+#: spacing of the stock rail points of the cut-depth rows (:meth:`DesignNLP._cut_rows`) [mm]
+CUT_POINT_STEP = 0.25
 #: damping added to the objective's Gauss-Newton Hessian (scaled variables, objective of order 0.1) [-]
 HESSIAN_DAMPING = 1e-2
 #: seed of the scrambled Sobol sequence of the screening stage (:meth:`DesignNLP.screen`): runs are repeatable
@@ -408,6 +410,14 @@ class DesignNLP:
         self.wheel_range: WheelRange = default_wheel_range(self.geometry, max_angle=max_contact_angle)
         start = self._start_trace(rrd, band, roll0)
         dae: DesignDAE = start.dae
+        #: the start band's middle on each rail (rail frame) [mm]: the cut-depth rows' stock points gauge-ward
+        #: of it count the flange-side poses, the others the field-side ones (:meth:`_cut_rows`)
+        self._band_middle = {
+            side: 0.5 * float(np.min(start.data[f"y_rail_{side}"]) + np.max(start.data[f"y_rail_{side}"]))
+            for side in SIDES
+        }
+        self._normal_gaps: dict[str, ca.Function] = {}
+        self._start = start
         self.dae = dae
         self.variables: DesignVariables = design_variables(
             dae,
@@ -636,6 +646,7 @@ class DesignNLP:
         terms["f_removal"] = area
         if self.max_gauge_widening is not None:
             cons["gauge_widening"] = ks_block(self._gauge_rows(o, y, shift))
+        cons["cut_depth"] = ks_block(self._cut_rows(o, y, shift, max_removal))
         rem = ca.vertcat(*removal_rows)
         # the pointwise conditions enter as one Kreisselmeier-Steinhauser minimum per block and side
         # (KS <= min, so the aggregate is conservative by at most log(n) / ρ): a few rows instead of
@@ -714,6 +725,115 @@ class DesignNLP:
                 gap = ca.horzcat(gap[:, : len(k)], (1.0 - a) * gap[:, len(k) - 1] + a * gap[:, len(k)])
             rows.append(((gap - self.clearance) / 0.01).T)
         return rows
+
+    def _cut_rows(self, o, y, shift, max_removal: float) -> list[ca.MX]:
+        """Removal beyond the band within its limit: no cleared wheel dips deeper than ``max_removal`` into the stock.
+
+        Beyond the band the splice follows the lowest wheel surface of the poses it keeps clear (the design
+        range and ``RESERVE`` beyond it, :func:`rpo.design.splice.cleared_range`) lowered by the clearance ``c``
+        (ramped in from 0 at the band end); its rope, smooth join and rounding only cut more. So the new rail lies
+        under every such wheel lowered by ``c``, and the goal ``grinding.max_removal`` (the depth along the new
+        surface's normal, ``normal_removal``) is broken if one of them passes below a point ``Q_j = P_j - M n_j``
+        (a stock point ``P_j`` moved ``M = max_removal`` inward along the stock's normal): the disk of radius
+        ``M`` around ``Q_j`` lies in the stock where its convex radius is ``>= M`` (worn CN60: >= 12 mm), and so
+        does every disk of radius ``M`` below it, so the new rail there is more than ``M`` deep along any
+        direction. A necessary condition; the vertical depth is not (7.6 mm vertically on the flagship's gauge
+        face for 2.8 mm normal). Rows ``(gap_kj - c_j) / |∇gap_kj|`` in 0.01 mm: ``cs.gap`` of pose ``k`` at
+        ``Q_j``, the design translated as the splice does (the least-removal ``shift``, then ``BLEND`` under
+        the stock), divided by its gradient in the rail point (the normal distance to the lowered wheel to
+        first order, sign exact). ``c_j = c S(d_j / L)``: ``S`` the splice's cubic smoothstep, ``d_j`` the
+        distance of ``P_j`` beyond the traced band's end, ``L`` the shortest ramp of ``TRANSITIONS``
+        (continuous as the band end moves; where the splice chose a longer ramp, the rows ask up to ``c`` more
+        within it). The gauge face is cut for the flange-side poses (``σ y_w >= 0``), the field shoulder for the
+        others: the stock points gauge-ward of the start band's middle count the flange-side poses, the others
+        the field-side ones; each point the pose closest to it at the start (the edge pose interpolated on the
+        grid as in :meth:`_gauge_rows`) and the poses ``pose_step`` either side of it.
+        """
+        s = self.settings
+        stride = max(int(round(s.pose_step / s.step)), 1)
+        lo, hi = cleared_range((-self.y_end, self.y_end))
+        start = self._start
+        # the splice's wheels: the design translated by least_removal_shift, BLEND under the stock
+        lift = shift - BLEND / np.cos(max(abs(self.geometry.rail_placement(sd).cant) for sd in SIDES))
+        rows = []
+        for side, sigma in zip(SIDES, (1.0, -1.0), strict=True):
+            stock = self.pair.rail(side)
+            u = np.arange(stock.y_min + CUT_POINT_STEP, stock.y_max, CUT_POINT_STEP)
+            f, slope = stock.height(u), stock.slope(u)
+            k = 1.0 / np.sqrt(1.0 + slope * slope)
+            qu, qz = u + max_removal * slope * k, f - max_removal * k  # P - M n, n = (-z', 1) k
+            keep = (qu > stock.y_min) & (qu < stock.y_max)
+            u, qu, qz = u[keep], qu[keep], qz[keep]
+            ur = o[f"y_rail_{side}"]
+            # the traced band's ends: the gauge end at the flange-side extreme pose, the field end at the other
+            u_gauge, u_field = (ur[:, -1], ur[:, 0]) if sigma > 0 else (ur[:, 0], ur[:, -1])
+            d = ca.fmax(ca.DM(u) - u_gauge, u_field - ca.DM(u))
+            tt = ca.fmin(ca.fmax(d / TRANSITIONS[0], 0.0), 1.0)
+            clear = self.clearance * tt * tt * (3.0 - 2.0 * tt)  # the splice's ramp (smoothstep), per point
+            distance = self._normal_gap(side)
+            middle = self._band_middle[side]
+            for t, edge, pts in ((sigma * y, hi, u >= middle), (-sigma * y, -lo, u < middle)):
+                pts = np.flatnonzero(pts)
+                k_in, outer, a = flange_side_poses(t, edge)
+                poses = k_in + ([outer] if outer is not None else [])
+                # the start design's distances: each point takes the pose whose wheel is closest to it there,
+                # and the poses pose_step either side (the lowest wheel moves with the design)
+                jj, kk = np.repeat(pts, len(poses)), np.tile(poses, pts.size)
+                near, norm = distance.map(kk.size)(
+                    qu[jj][None, :],
+                    qz[jj][None, :],
+                    y[kk][None, :],
+                    np.interp(y[kk], start.y_w, start.roll)[None, :],
+                    np.interp(y[kk], start.y_w, start.z_w)[None, :],
+                    ca.repmat(ca.DM(start.p_plus), 1, kk.size),
+                )
+                near = (np.array(near) / np.array(norm)).reshape(pts.size, len(poses))
+                if outer is not None:  # column len(k_in): the edge pose between the grid poses k_in[-1], outer
+                    near[:, -1] = (1.0 - a) * near[:, -2] + a * near[:, -1]
+                last = near.shape[1] - 1
+                best = np.argmin(near, axis=1)
+                around = np.clip(np.add.outer(best, (-stride, 0, stride)), 0, last)
+                pick = np.unique(np.stack([np.repeat(np.arange(pts.size), 3), around.ravel()]), axis=1)
+                pj, pi = pts[pick[0]], pick[1]
+                edge_pick = (pi == last) & (outer is not None)
+                # grid poses directly; the interpolated edge pose from its two grid poses (k_in[-1], outer)
+                grid = np.array(poses)[np.minimum(pi, len(k_in) - 1)]
+                kk = np.concatenate([grid, np.full(edge_pick.sum(), outer or 0, dtype=int)])
+                jj = np.concatenate([pj, pj[edge_pick]])
+                gap, norm = distance.map(kk.size)(
+                    ca.DM(qu[jj]).T,
+                    ca.DM(qz[jj]).T,
+                    ca.DM(y[kk]).T,
+                    o["roll"][:, kk.tolist()],
+                    o["z_w"][:, kk.tolist()] + lift,
+                    ca.repmat(o["p_plus"], 1, kk.size),
+                )
+                n = pj.size
+                dist = (gap - clear[jj.tolist()].T) / norm
+                w_edge = np.where(edge_pick, 1.0 - a, 1.0)
+                pick_dist = dist[:, :n] * ca.DM(w_edge).T
+                if edge_pick.any():
+                    at = np.flatnonzero(edge_pick).tolist()
+                    pick_dist[:, at] = pick_dist[:, at] + a * dist[:, n:]
+                rows.append(pick_dist.T / 0.01)
+        return rows
+
+    def _normal_gap(self, side: str) -> ca.Function:
+        """``cs.gap`` and the norm of its gradient in the rail point ``(u, z_rail)`` [mm, -].
+
+        ``(gap - c) / norm`` is, to first order in ``gap - c``, the distance from the rail point to the wheel
+        surface lowered by ``c`` (vertically), along its normal (the vertical gap on a steep gauge face is
+        ``sqrt(1 + slope²)`` times larger); its sign is that of ``gap - c``.
+        """
+        if side not in self._normal_gaps:
+            gap = contact_state(self.dae, self.geometry).gap[side]
+            args = [ca.SX.sym(n, *gap.size_in(i)) for i, n in enumerate(gap.name_in())]
+            g = gap(*args)
+            norm = ca.norm_2(ca.jacobian(g, ca.vertcat(args[0], args[1])))
+            self._normal_gaps[side] = ca.Function(
+                f"normal_gap_{side}", args, [g, norm], gap.name_in(), ["gap", "gradient_norm"]
+            )
+        return self._normal_gaps[side]
 
     def _clearance(self, o, y) -> ca.MX:
         s = self.settings

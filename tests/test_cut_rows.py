@@ -9,14 +9,17 @@ the cut depth the splice will make there.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from rpo.cli import main
 from rpo.design.pipeline import design_rails
+from rpo.errors import SolveError
 from rpo.problem import load_problem
-from rpo.problem.optimize import problem_nlp
+from rpo.problem.optimize import accept, problem_nlp, settings_of
 from rpo.problem.run import targets
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -64,13 +67,46 @@ def test_cut_rows_read_the_splice_cut_depth(flagship):
         beyond = rail.y > rail.design_region[1]
         cut = float(np.max(rail.removal[beyond]))  # the splice's gauge-face cut, normal depth [mm]
         read = LIMIT - 0.01 * gauge
-        # necessary and tight: the rows read the cut within 0.01 mm (measured: 4 and 5 µm deeper than the splice
-        # of rpo design's own trace -- the NLP's grid trace, its KS least-removal shift (<= 7 µm higher than the
-        # splice's, which also lowers by BLEND), the KS aggregate (<= 1 µm) and the first-order normal distance)
-        assert read == pytest.approx(cut, abs=0.01)
+        # necessary: never deeper than the splice's cut, but for the KS aggregate's bias (<= log(n)/ρ rows,
+        # 1 µm); tight: the rows' stock points are 0.25 mm apart, the cut's deepest point between two of them
+        # (measured 2.6 and 2.1 µm shallower; on a 0.02 mm grid the same rows read 0.4 µm under the splice)
+        assert cut - 0.005 <= read <= cut + 0.001
         # the field side is cut by the concave rope under the wheels (an inherited hollow ground out: 0.43 mm
         # there), not by a wheel dipping in: the rows are a bound, far from binding (they read < 0.35 mm)
         field_cut = float(np.max(rail.removal[rail.y < rail.design_region[0]]))
         assert LIMIT - 0.01 * field < field_cut
     # the right rail's cut (2.81 mm) breaks the limit and its row says so; the left's (2.78 mm) does not
     assert rows[2] < lower[2] and rows[0] > lower[0]
+
+
+def _problem(tmp_path: Path, limit: float) -> Path:
+    text = (ROOT / "problems" / "lma_cn60_worn.yaml").read_text().replace("../rpo/data", str(ROOT / "rpo" / "data"))
+    path = tmp_path / f"p{limit}.yaml"
+    path.write_text(text.replace("max_removal: 3.0", f"max_removal: {limit}"))
+    return path
+
+
+@pytest.mark.slow
+def test_a_removal_limit_below_the_unconstrained_cut_is_met(tmp_path):
+    # without the rows the NLP reached the same optimum whatever max_removal (its rows on the traced points
+    # bind at 0.7 mm): a gauge-face cut of 2.827 mm, exit 3 on grinding.max_removal at 2.82 (measured, main
+    # f0c783c). The rows steer to a design of the same basin that cuts less (measured 2.819 mm, every goal met)
+    out = tmp_path / "run"
+    code = main(["optimize", str(_problem(tmp_path, 2.82)), "--out", str(out)])
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["max_removal_mm"] <= 2.82
+    assert [k for k, g in summary["goals"].items() if not g["met"]] == []
+    assert code == 0
+
+
+@pytest.mark.slow
+def test_an_unreachable_removal_limit_is_refused_naming_the_rows(tmp_path):
+    # 2.5 mm: no design of the ±12 mm range keeps the flange clear with so shallow a gauge-face cut (every
+    # screened candidate breaks the rows by > 0.25 mm); Ipopt is stopped early, the refusal names the block
+    lp = load_problem(_problem(tmp_path, 2.5))
+    pn = problem_nlp(lp, settings_of(lp, max_iter=3))
+    result = pn.nlp.solve(trust_region=False)
+    assert result.screening["feasible"] == 0
+    assert next(iter(result.stats["violated_blocks"])) == "cut_depth"
+    with pytest.raises(SolveError, match="cut_depth"):
+        accept(result)

@@ -7,10 +7,12 @@ same solver with other weights and a warm start.
 Constraints (all scaled to order 1; ``j`` runs over the traced points of a rail,
 ``k`` over wheel poses in the design range, both branches):
 
-* removal ``0 <= z_stock(u_j) - z_j <= max_removal`` (vertical, in the rail frame;
-  the normal depth is smaller, so the upper bound is conservative) — the stock rail
-  is the CasADi spline of the worn profile;
-* convex ground head: the traced tangent angle turns clockwise, ``∓ dθ/dy_w >= 0``;
+* removal ``0 <= z_stock(u_j) - z_j <= max_removal`` (vertical, in the rail frame)
+  — the stock rail is the CasADi spline of the worn profile;
+* the splice's cut beyond the band within ``max_removal`` (normal depth): no wheel
+  pose the splice keeps clear, lowered by the clearance, passes below the stock moved
+  ``max_removal`` inward along its normal (:meth:`DesignNLP._cut_rows`);
+* convex ground head: the traced tangent angle turns clockwise, ``∓ dθ/dy_w >= -1e-3`` rad/mm;
 * monotone contact travel: ``du_L/dy_w >= 0``, ``du_R/dy_w <= 0`` (a stationary
   contact is allowed, a fold is not);
 * reachable ΔR*: the contacts stay on the tread / flange root
@@ -362,7 +364,8 @@ class DesignNLP:
     y_end, margin : float
         Design range ``|y_w| <= y_end`` and the extra traced length [mm].
     max_removal : float
-        Largest allowed removal depth [mm].
+        Largest allowed removal depth [mm]: at the traced points (vertical) and of the splice's cut beyond the
+        band (:meth:`_cut_rows`).
     conicity_window : (float, float)
         Goal window of the equivalent conicity at 1-3 mm [-].
     load : float

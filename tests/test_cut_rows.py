@@ -101,12 +101,15 @@ def test_a_removal_limit_below_the_unconstrained_cut_is_met(tmp_path):
 
 @pytest.mark.slow
 def test_an_unreachable_removal_limit_is_refused_naming_the_rows(tmp_path):
-    # 2.5 mm: no design of the ±12 mm range keeps the flange clear with so shallow a gauge-face cut (every
-    # screened candidate breaks the rows by > 0.25 mm); Ipopt is stopped early, the refusal names the block
+    # 2.5 mm: no design of the ±12 mm range keeps the flange clear with so shallow a gauge-face cut. The start
+    # breaks the rows by its own cut less the limit (2.81 - 2.5 mm: measured 31.0 rows of 0.01 mm), the least
+    # violating of the 128 screened candidates by 28.2: > 25 (0.25 mm) says the rows see the whole excess.
+    # Ipopt is stopped early (3 iterations; the full run refuses after 3 x 60, exit 4, cut_depth first): the
+    # refusal lists the block among the three worst
     lp = load_problem(_problem(tmp_path, 2.5))
     pn = problem_nlp(lp, settings_of(lp, max_iter=3))
     result = pn.nlp.solve(trust_region=False)
-    assert result.screening["feasible"] == 0
-    assert next(iter(result.stats["violated_blocks"])) == "cut_depth"
+    assert result.screening["feasible"] == 0 and result.screening["violation"] > 25.0
+    assert "cut_depth" in list(result.stats["violated_blocks"])[:3]
     with pytest.raises(SolveError, match="cut_depth"):
         accept(result)

@@ -3,8 +3,8 @@
 Beyond the band the splice follows the lowest wheel surface of the cleared poses lowered by the clearance; on the
 flagship that is the gauge-face cut, 2.78 / 2.81 mm deep (normal) at y = 33 mm at the start design. The rows
 (``DesignNLP._cut_rows``, one KS block per rail and end) ask every cleared wheel, lowered by the clearance, to
-stay above the stock moved ``max_removal`` inward along its normal, so that ``max_removal - 0.01 mm x row`` reads
-the cut depth the splice will make there.
+stay above the stock moved ``max_removal - CUT_MARGIN`` inward along its normal, so that ``max_removal -
+CUT_MARGIN - 0.01 mm x row`` reads the cut depth the splice will make there.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import pytest
 from rpo.cli import main
 from rpo.design.pipeline import design_rails
 from rpo.errors import SolveError
+from rpo.optimize.nlp import CUT_MARGIN
 from rpo.problem import load_problem
 from rpo.problem.optimize import accept, problem_nlp, settings_of
 from rpo.problem.run import targets
@@ -66,7 +67,7 @@ def test_cut_rows_read_the_splice_cut_depth(flagship):
         rail = design.rails[side]
         beyond = rail.y > rail.design_region[1]
         cut = float(np.max(rail.removal[beyond]))  # the splice's gauge-face cut, normal depth [mm]
-        read = LIMIT - 0.01 * gauge
+        read = LIMIT - CUT_MARGIN - 0.01 * gauge
         # necessary: never deeper than the splice's cut, but for the KS aggregate's bias (<= log(n)/ρ rows,
         # 1 µm); tight: the rows' stock points are 0.25 mm apart, the cut's deepest point between two of them
         # (measured 2.6 and 2.1 µm shallower; on a 0.02 mm grid the same rows read 0.4 µm under the splice)
@@ -74,7 +75,7 @@ def test_cut_rows_read_the_splice_cut_depth(flagship):
         # the field side is cut by the concave rope under the wheels (an inherited hollow ground out: 0.43 mm
         # there), not by a wheel dipping in: the rows are a bound, far from binding (they read < 0.35 mm)
         field_cut = float(np.max(rail.removal[rail.y < rail.design_region[0]]))
-        assert LIMIT - 0.01 * field < field_cut
+        assert LIMIT - CUT_MARGIN - 0.01 * field < field_cut
     # the right rail's cut (2.81 mm) breaks the limit and its row says so; the left's (2.78 mm) does not
     assert rows[2] < lower[2] and rows[0] > lower[0]
 

@@ -89,6 +89,10 @@ HESSIAN_OPTIONS = {
 GAUGE_MARGIN = 0.01
 #: spacing of the stock rail points of the cut-depth rows (:meth:`DesignNLP._cut_rows`) [mm]
 CUT_POINT_STEP = 0.25
+#: the cut-depth rows keep the splice's cut this much inside the limit [mm]: their points are CUT_POINT_STEP apart
+#: (the deepest point between two: 2-3 µm on the flagship), the KS aggregate lets a row be 1 µm over, and the
+#: written design is the load-compensated one (at an NLP limit of exactly 2.82 mm its splice cut 2.822)
+CUT_MARGIN = 0.005
 #: damping added to the objective's Gauss-Newton Hessian (scaled variables, objective of order 0.1) [-]
 HESSIAN_DAMPING = 1e-2
 #: seed of the scrambled Sobol sequence of the screening stage (:meth:`DesignNLP.screen`): runs are repeatable
@@ -732,25 +736,24 @@ class DesignNLP:
     def _cut_rows(self, o, y, shift, max_removal: float) -> list[ca.MX]:
         """Removal beyond the band within its limit: no cleared wheel dips deeper than ``max_removal`` into the stock.
 
-        Beyond the band the splice follows the lowest wheel surface of the poses it keeps clear (the design
-        range and ``RESERVE`` beyond it, :func:`rpo.design.splice.cleared_range`) lowered by the clearance ``c``
-        (ramped in from 0 at the band end); its rope, smooth join and rounding only cut more. So the new rail lies
-        under every such wheel lowered by ``c``, and the goal ``grinding.max_removal`` (the depth along the new
-        surface's normal, ``normal_removal``) is broken if one of them passes below a point ``Q_j = P_j - M n_j``
-        (a stock point ``P_j`` moved ``M = max_removal`` inward along the stock's normal): the disk of radius
-        ``M`` around ``Q_j`` lies in the stock where its convex radius is ``>= M`` (worn CN60: >= 12 mm), and so
-        does every disk of radius ``M`` below it, so the new rail there is more than ``M`` deep along any
-        direction. A necessary condition; the vertical depth is not (7.6 mm vertically on the flagship's gauge
-        face for 2.8 mm normal). Rows ``(gap_kj - c_j) / |∇gap_kj|`` in 0.01 mm: ``cs.gap`` of pose ``k`` at
-        ``Q_j``, the design translated as the splice does (the least-removal ``shift``, then ``BLEND`` under
-        the stock), divided by its gradient in the rail point (the normal distance to the lowered wheel to
-        first order, sign exact). ``c_j = c S(d_j / L)``: ``S`` the splice's cubic smoothstep, ``d_j`` the
-        distance of ``P_j`` beyond the traced band's end, ``L`` the shortest ramp of ``TRANSITIONS``
-        (continuous as the band end moves; where the splice chose a longer ramp, the rows ask up to ``c`` more
-        within it). The gauge face is cut for the flange-side poses (``σ y_w >= 0``), the field shoulder for the
-        others: the stock points gauge-ward of the start band's middle count the flange-side poses, the others
-        the field-side ones; each point the pose closest to it at the start (the edge pose interpolated on the
-        grid as in :meth:`_gauge_rows`) and the poses ``pose_step`` either side of it.
+        Beyond the band the splice follows the lowest wheel surface of the poses it keeps clear (the design range and
+        ``RESERVE`` beyond it, :func:`rpo.design.splice.cleared_range`) lowered by the clearance ``c`` (ramped in from 0
+        at the band end); its rope, smooth join and rounding only cut more. So the new rail lies under every such wheel
+        lowered by ``c``, and the goal ``grinding.max_removal`` (the depth along the new surface's normal,
+        ``normal_removal``) is broken if one of them passes below a point ``Q_j = P_j - M n_j`` (a stock point ``P_j``
+        moved ``M = max_removal`` inward along the stock's normal): the disk of radius ``M`` around ``Q_j`` lies in the
+        stock where its convex radius is ``>= M`` (worn CN60: >= 12 mm), and so does every disk of radius ``M`` below
+        it, so the new rail there is more than ``M`` deep along any direction. A necessary condition; the vertical depth
+        is not (7.6 mm vertically on the flagship's gauge face for 2.8 mm normal). Rows ``(gap_kj - c_j) / |∇gap_kj|``
+        in 0.01 mm: ``cs.gap`` of pose ``k`` at ``Q_j``, the design translated as the splice does (the least-removal
+        ``shift``, then ``BLEND`` under the stock), divided by its gradient in the rail point (the normal distance to
+        the lowered wheel to first order, sign exact). ``c_j = c S(d_j / L)``: ``S`` the splice's cubic smoothstep,
+        ``d_j`` the distance of ``P_j`` beyond the traced band's end, ``L`` the shortest ramp of ``TRANSITIONS``
+        (continuous as the band end moves; where the splice chose a longer ramp, the rows ask up to ``c`` more within
+        it). ``M`` is taken :data:`CUT_MARGIN` inside the limit. The gauge face is cut for the flange-side poses (``σ
+        y_w >= 0``), the field shoulder for the others: the stock points gauge-ward of the start band's middle count the
+        flange-side poses, the others the field-side ones; each point the pose closest to it at the start (the edge pose
+        interpolated on the grid as in :meth:`_gauge_rows`) and the poses ``pose_step`` either side of it.
         """
         s = self.settings
         stride = max(int(round(s.pose_step / s.step)), 1)
@@ -764,7 +767,8 @@ class DesignNLP:
             u = np.arange(stock.y_min + CUT_POINT_STEP, stock.y_max, CUT_POINT_STEP)
             f, slope = stock.height(u), stock.slope(u)
             k = 1.0 / np.sqrt(1.0 + slope * slope)
-            qu, qz = u + max_removal * slope * k, f - max_removal * k  # P - M n, n = (-z', 1) k
+            depth = max_removal - CUT_MARGIN
+            qu, qz = u + depth * slope * k, f - depth * k  # P - M n, n = (-z', 1) k
             keep = (qu > stock.y_min) & (qu < stock.y_max)
             u, qu, qz = u[keep], qu[keep], qz[keep]
             ur = o[f"y_rail_{side}"]

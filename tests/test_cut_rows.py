@@ -91,7 +91,7 @@ def _problem(tmp_path: Path, limit: float) -> Path:
 def test_a_removal_limit_below_the_unconstrained_cut_is_met(tmp_path):
     # without the rows the NLP reached the same optimum whatever max_removal (its rows on the traced points
     # bind at 0.7 mm): a gauge-face cut of 2.827 mm, exit 3 on grinding.max_removal at 2.82 (measured, main
-    # f0c783c). The rows steer to a design of the same basin that cuts less (measured 2.819 mm, every goal met)
+    # f0c783c). The rows steer to a design of the same basin that cuts less (measured 2.817 mm, every goal met)
     out = tmp_path / "run"
     code = main(["optimize", str(_problem(tmp_path, 2.82)), "--out", str(out)])
     summary = json.loads((out / "summary.json").read_text())

@@ -79,10 +79,14 @@ class ContactState:
         ``(y_w, x, z, p, Q) ->`` :data:`CONTACT_STATE_OUTPUTS` (``Q`` wheel load [N]).
     gap : dict
         ``side -> ca.Function (u, z_rail, y_w, roll, z_w, p) -> gap`` [mm].
+    wheel_point : dict
+        ``side -> ca.Function (q, y_w, roll, z_w, p) -> (u, z_rail)``: the wheel's profile point ``q`` of the
+        pose in the rail frame [mm] (the inverse of ``gap``'s transform: ``gap = 0`` there).
     """
 
     local: ca.Function
     gap: dict[str, ca.Function]
+    wheel_point: dict[str, ca.Function]
 
 
 _CACHE: dict[int, ContactState] = {}
@@ -134,7 +138,7 @@ def contact_state(dae: DesignDAE, geometry: DesignGeometry) -> ContactState:
         ["y_w", "x", "z", "p", "Q"],
         list(CONTACT_STATE_OUTPUTS),
     )
-    gaps = {}
+    gaps, points = {}, {}
     for side, s in zip(SIDES, (1.0, -1.0), strict=True):
         u, zr = ca.SX.sym("u"), ca.SX.sym("z_rail")
         yw, roll, zw = ca.SX.sym("y_w"), ca.SX.sym("roll"), ca.SX.sym("z_w")
@@ -155,5 +159,17 @@ def contact_state(dae: DesignDAE, geometry: DesignGeometry) -> ContactState:
             ["u", "z_rail", "y_w", "roll", "z_w", "p"],
             ["gap"],
         )
-    _CACHE[key] = ContactState(local, gaps)
+        # the inverse: wheel point q -> wheelset frame -> track frame -> rail frame
+        qw = ca.SX.sym("q")
+        Yq, Zq = s * (g["T"] - qw), -(g[f"r0_{side}"] + spline(qw))
+        Yt, Zt = cr * Yq - sr * Zq + yw, sr * Yq + cr * Zq + zw
+        ycq, zcq = off - s * Yt, Zt + top
+        points[side] = ca.Function(
+            f"wheel_point_{side}",
+            [qw, yw, roll, zw, p],
+            [ycq * c - zcq * sn, ycq * sn + zcq * c],
+            ["q", "y_w", "roll", "z_w", "p"],
+            ["u", "z_rail"],
+        )
+    _CACHE[key] = ContactState(local, gaps, points)
     return _CACHE[key]

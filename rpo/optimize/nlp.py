@@ -50,6 +50,8 @@ from rpo.design.pipeline import least_removal_trace
 from rpo.design.splice import BLEND, TRANSITIONS, cleared_range
 from rpo.design.targets import BandTarget, RRDTarget
 from rpo.errors import SolveError
+from rpo.contact.loaded import CONFORMAL_FACTOR
+from rpo.optimize.conformity import EXTENT_FACTOR, patch_width_function, splice_drop, threshold_contact
 from rpo.optimize.contact_state import CONTACT_STATE_OUTPUTS, contact_state, smooth_pos
 from rpo.optimize.objectives import (
     SCALES,
@@ -97,6 +99,8 @@ CUT_MARGIN = 0.005
 HESSIAN_DAMPING = 1e-2
 #: seed of the scrambled Sobol sequence of the screening stage (:meth:`DesignNLP.screen`): runs are repeatable
 SCREEN_SEED = 20261215
+#: spacing of the rail samples on the extreme wheels beyond the traced ends (:meth:`DesignNLP._patch_rows`) [mm]
+PATCH_SAMPLE_STEP = 0.2
 #: sharpness of the Kreisselmeier-Steinhauser aggregates of the pointwise constraints (rows of order 1)
 KS_RHO = 50.0
 
@@ -217,6 +221,11 @@ class NLPSettings:
     screening : int
         Candidates of the screening stage before a cold-started Ipopt (:meth:`DesignNLP.screen`; a power
         of 2; 0: none, Ipopt starts from the problem's targets).
+    no_conformal_patch : bool
+        Constrain every design-range pose's loaded patch width (:mod:`rpo.optimize.conformity`) to the
+        verification's conformal limit at ``conformal_loads`` and the NLP's load (``goals.no_conformal_patch``).
+    conformal_loads : tuple of float
+        Wheel loads of that constraint besides the NLP's load [N] (default: the 10 kN of the loaded check).
     """
 
     weights: dict[str, float] = field(
@@ -245,6 +254,8 @@ class NLPSettings:
     print_level: int = 0
     hessian: str = "gauss-newton"
     screening: int = 128
+    no_conformal_patch: bool = False
+    conformal_loads: tuple[float, ...] = (10000.0,)
 
 
 @dataclass(frozen=True)
@@ -488,6 +499,10 @@ class DesignNLP:
         self.fg_f = ca.Function("objective_constraints", [x_all, ca.vertcat(weights, eps)], [f, g])
         self.g_f = ca.Function("constraints", [x_all, ca.vertcat(weights, eps)], [g])
         self.stress_f = ca.Function("stress_rows", [x_all], [self._stress_rows])
+        #: CONFORMAL_FACTOR x the patch width over its limit per (side, load) row and pose (no_conformal_patch)
+        self.patch_ratio_f = (
+            ca.Function("patch_ratios", [x_all], [self._patch_ratios]) if settings.no_conformal_patch else None
+        )
         hessian = settings.hessian if settings.method == "shooting" else "limited-memory"
         opts = {
             "ipopt.tol": settings.ipopt_tol,
@@ -512,7 +527,11 @@ class DesignNLP:
         self._best = BestIterate("best_iterate", self.lbx.size, lbg.size, 2 * len(TERMS), self._is_feasible)
         opts["iteration_callback"] = self._best
         if hessian == "gauss-newton":
-            opts["hess_lag"] = self._hessian(x_all, ca.vertcat(weights, eps), f, g)
+            # the conformal-patch rows enter by their exact Jacobian but not in the Hessian: their second
+            # derivatives (Newton solves over thousands of gap samples) took 15 s to build on the tread problem
+            curved = [i for i, name in enumerate(self.row_blocks) if name != "conformal_patch"]
+            g_curved = ca.vertcat(*[v[0] for name, v in cons.items() if name != "conformal_patch"])
+            opts["hess_lag"] = self._hessian(x_all, ca.vertcat(weights, eps), f, g_curved, curved, g.numel())
         self.solver = ca.nlpsol("design_nlp", "ipopt", nlp, opts)
         # a neighbour's optimum as the start: Ipopt takes its multipliers too and does not push x into the
         # interior again (else a warm start only moves x0)
@@ -533,18 +552,19 @@ class DesignNLP:
         g = np.array(self.g_f(x, self._p_now)).ravel()
         return bool(np.all(np.isfinite(g)) and np.all(g >= self.lbg - 1e-6) and np.all(g <= self.ubg + 1e-6))
 
-    def _hessian(self, x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX) -> ca.Function:
+    def _hessian(self, x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX, curved: list[int], ng: int) -> ca.Function:
         """Generalised Gauss-Newton Hessian of the Lagrangian, damped: ``σ (∇²f + d I) + Σ λ_i ∇²g_i``.
 
         The trace's second derivatives are zero (:class:`rpo.optimize.transcription.SharedJacobian`), so
         ``∇²`` is exact on the explicit functions of the trace only. Directions that no term curves (a band
         parameter the objective hardly sees) would give Ipopt steps of 10^3-10^4 cut by the fraction-to-the-
         boundary rule and line searches lost in IDAS's noise (measured on the flagship): the damping bounds
-        them (``d`` = :data:`HESSIAN_DAMPING`); it changes the steps, not the KKT point.
+        them (``d`` = :data:`HESSIAN_DAMPING`); it changes the steps, not the KKT point. ``g`` holds the rows
+        ``curved`` of the ``ng`` constraints; the others enter Ipopt by their Jacobian alone.
         """
         sigma = ca.MX.sym("lam_f")
-        lam = ca.MX.sym("lam_g", g.numel())
-        lag = sigma * f + ca.dot(lam, g)
+        lam = ca.MX.sym("lam_g", ng)
+        lag = sigma * f + ca.dot(lam[curved], g)
         h = ca.hessian(lag, x)[0] + sigma * HESSIAN_DAMPING * ca.MX.eye(x.numel())
         return ca.Function(
             "nlp_hess_l", [x, p, sigma, lam], [ca.triu(h)], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
@@ -688,6 +708,9 @@ class DesignNLP:
             # the follow band's travel is monotone only up to 2 rate y_end (rpo.design.targets.FollowBand)
             ye = float(dv.band.y_end)
             cons["band_monotone"] = (2 * vals["band.rate"] * ye - vals["band.travel"], 1e-3, np.inf)
+        if self.settings.no_conformal_patch:
+            rows = self._patch_rows(o, y, load, shift)
+            cons["conformal_patch"] = ks_block(rows)
         clearance = self._clearance(o, y)
         # clearance/conformity as a smooth objective term: (1/K) Σ_kj max(-h_kj, 0)², h in units of δ
         n_poses = len([k for k in range(0, y.size) if abs(y[k]) <= self.y_end + 1e-9])
@@ -841,6 +864,81 @@ class DesignNLP:
                 f"normal_gap_{side}", args, [g, norm], gap.name_in(), ["gap", "gradient_norm"]
             )
         return self._normal_gaps[side]
+
+    def _patch_rows(self, o, y, load: float, shift: ca.MX) -> list[ca.MX]:
+        """Loaded patch width within the conformal limit at every design-range pose, side and load.
+
+        :mod:`rpo.optimize.conformity`: the rail is sampled at every traced point and, beyond the traced ends,
+        on the extreme poses' wheels (:data:`EXTENT_FACTOR` threshold half-widths, every
+        :data:`PATCH_SAMPLE_STEP`); each pose's gap to the samples gives its patch width ``W`` at the normal
+        force ``Q / cos γ``. Rows ``(W_t - W) / (0.05 W_t)`` (one unit: 5 % of the limit), one KS block per
+        side and load. ``self.patch_ratio_f`` gives ``CONFORMAL_FACTOR × W / W_t`` (the verification's
+        ``patch_width / hertz_width``) per pose for reports and tests.
+        """
+        s = self.settings
+        cs = contact_state(self.dae, self.geometry)
+        loads = sorted({float(load), *(float(q) for q in s.conformal_loads)})
+        poses = [k for k in range(y.size) if abs(y[k]) <= self.y_end + 1e-9]
+        poses = poses[:: max(int(round(s.pose_step / s.step)), 1)]
+        K = len(poses)
+        p = o["p_plus"]
+        rows, ratios = [], []
+        for side in SIDES:
+            wheel = self.geometry.wheel(side)
+            radius = self.geometry.wheel_placement(side).radius
+            thr = {q: threshold_contact(q, radius) for q in loads}
+            # 1.15: the normal force of a flange-root contact (cos 0.5 rad)
+            extent = EXTENT_FACTOR * 0.5 * thr[loads[-1]].width * 1.15
+            m = int(np.ceil(extent / PATCH_SAMPLE_STEP))
+            probe = np.linspace(wheel.y_min, wheel.y_max, 4001)
+            tip = float(probe[int(np.argmax(wheel.height(probe)))])
+            u, zr = o[f"y_rail_{side}"], o[f"z_rail_{side}"]
+            stock = profile_spline(self.pair.rail(side), f"stock_{side}")
+            if side == "right":  # traced in y_w order; the right rail's u decreases with y_w
+                u, zr = u[:, list(range(y.size - 1, -1, -1))], zr[:, list(range(y.size - 1, -1, -1))]
+            ends = (0, y.size - 1) if side == "left" else (y.size - 1, 0)  # (low-u end, high-u end) poses
+            u_end = {e: o[f"y_rail_{side}"][:, e] for e in ends}
+            parts_u, parts_z = [], []
+            for e, sign in zip(ends, (-1.0, 1.0), strict=True):
+                steps = np.arange(1, m + 1) * PATCH_SAMPLE_STEP
+                steps = steps[::-1] if sign < 0 else steps
+                q = o[f"y_wheel_{side}"][:, e] + sign * ca.DM(steps).T
+                q = ca.fmin(ca.fmax(q, wheel.y_min), tip)
+                vu, vz = cs.wheel_point[side].map(m)(
+                    q, y[e], o["roll"][:, e], o["z_w"][:, e], ca.repmat(p, 1, m)
+                )
+                vz = vz - splice_drop(sign * (vu - u_end[e]), 2.0 * o[f"B_{side}"][:, e], self.clearance)
+                # the splice leaves the rail under the stock too (removal only): min(rope, stock), smooth
+                above = vz - (stock.map(m)(vu) - shift)
+                parts_u.append(vu)
+                parts_z.append(vz - smooth_pos(above, 1e-3))
+            U = ca.horzcat(parts_u[0], u, parts_u[1])
+            Z = ca.horzcat(parts_z[0], zr, parts_z[1])
+            J = U.shape[1]
+            du = U[:, 1:] - U[:, :-1]
+            length = ca.fmax(0.5 * (ca.horzcat(du, 0) + ca.horzcat(0, du)), 0.0)
+            pk = [k for k in poses for _ in range(J)]
+            gap = cs.gap[side].map(K * J)(
+                ca.repmat(U, 1, K),
+                ca.repmat(Z, 1, K),
+                ca.DM(y[pk]).T,
+                o["roll"][:, pk],
+                o["z_w"][:, pk],
+                ca.repmat(p, 1, K * J),
+            )
+            cg = ca.cos(o[f"gamma_{side}"][:, poses])
+            gap_n = smooth_pos(gap, 1e-4) * ca.kron(cg, ca.DM.ones(1, J))
+            len_n = ca.repmat(length, 1, K) / ca.kron(cg, ca.DM.ones(1, J))
+            width_f = patch_width_function(J).map(K)
+            for q in loads:
+                wt, d0, area = thr[q].scaled(q / cg)
+                W = width_f(gap_n, len_n, d0, area)
+                rows.append(((wt - W) / (0.05 * wt)).T)
+                ratios.append(CONFORMAL_FACTOR * W / wt)
+        self.patch_loads = loads
+        self.patch_poses = y[poses]
+        self._patch_ratios = ca.vertcat(*ratios)
+        return rows
 
     def _clearance(self, o, y) -> ca.MX:
         s = self.settings

@@ -61,6 +61,8 @@ def settings_of(lp: LoadedProblem, **changes) -> NLPSettings:
         spline_per_side=o.coefficients,
         hessian=o.hessian,
         screening=o.screening,
+        # the verification's conformal criterion as NLP rows when the problem asks for no conformal patch
+        no_conformal_patch=bool(pr.goals.no_conformal_patch),
     )
     return NLPSettings(**{**base.__dict__, **changes})
 

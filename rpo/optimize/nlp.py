@@ -100,7 +100,9 @@ HESSIAN_DAMPING = 1e-2
 #: seed of the scrambled Sobol sequence of the screening stage (:meth:`DesignNLP.screen`): runs are repeatable
 SCREEN_SEED = 20261215
 #: spacing of the rail samples on the extreme wheels beyond the traced ends (:meth:`DesignNLP._patch_rows`) [mm]
-PATCH_SAMPLE_STEP = 0.2
+PATCH_SAMPLE_STEP = 0.4
+#: every this many traced grid points are rail samples of the conformal-patch rows (0.2 mm of y_w)
+PATCH_TRACE_STRIDE = 2
 #: sharpness of the Kreisselmeier-Steinhauser aggregates of the pointwise constraints (rows of order 1)
 KS_RHO = 50.0
 
@@ -894,8 +896,9 @@ class DesignNLP:
             tip = float(probe[int(np.argmax(wheel.height(probe)))])
             u, zr = o[f"y_rail_{side}"], o[f"z_rail_{side}"]
             stock = profile_spline(self.pair.rail(side), f"stock_{side}")
-            if side == "right":  # traced in y_w order; the right rail's u decreases with y_w
-                u, zr = u[:, list(range(y.size - 1, -1, -1))], zr[:, list(range(y.size - 1, -1, -1))]
+            # traced in y_w order (the right rail's u decreases with y_w); both ends kept
+            keep = sorted({*range(0, y.size, PATCH_TRACE_STRIDE), y.size - 1}, reverse=side == "right")
+            u, zr = u[:, keep], zr[:, keep]
             ends = (0, y.size - 1) if side == "left" else (y.size - 1, 0)  # (low-u end, high-u end) poses
             u_end = {e: o[f"y_rail_{side}"][:, e] for e in ends}
             parts_u, parts_z = [], []

@@ -228,6 +228,8 @@ class NLPSettings:
         verification's conformal limit at ``conformal_loads`` and the NLP's load (``goals.no_conformal_patch``).
     conformal_loads : tuple of float
         Wheel loads of that constraint besides the NLP's load [N] (default: the 10 kN of the loaded check).
+    conformal_pose_step : float
+        Spacing of the wheel poses of that constraint [mm].
     """
 
     weights: dict[str, float] = field(
@@ -258,6 +260,7 @@ class NLPSettings:
     screening: int = 128
     no_conformal_patch: bool = False
     conformal_loads: tuple[float, ...] = (10000.0,)
+    conformal_pose_step: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -881,7 +884,7 @@ class DesignNLP:
         cs = contact_state(self.dae, self.geometry)
         loads = sorted({float(load), *(float(q) for q in s.conformal_loads)})
         poses = [k for k in range(y.size) if abs(y[k]) <= self.y_end + 1e-9]
-        poses = poses[:: max(int(round(s.pose_step / s.step)), 1)]
+        poses = poses[:: max(int(round(s.conformal_pose_step / s.step)), 1)]
         K = len(poses)
         p = o["p_plus"]
         rows, ratios = [], []

@@ -59,7 +59,15 @@ def test_constraint_jacobian_matches_central_differences(flagship_nlp):
     assert gauge.size == 6
     assert np.max(np.abs(jac[gauge] - fd_h[gauge])) < 5e-3
     converged[gauge] = False
-    assert converged.sum() > 0.9 * (converged.size - gauge.size)
+    # the conformal-patch rows (goals.no_conformal_patch): at 10 kN their width indicator is smoothed over
+    # 0.1 δ0_t = 1.1 µm of gap, so steps that move the gaps by microns cross its transitions and D(h), D(h/2)
+    # differ by up to 1 % (measured: -5.648 / -5.683 against the exact -5.695, which D(1e-4) gives to 2e-5);
+    # checked at 2 % of the row's scale against the step-h/2 differences and left out of the statistics
+    patch = 5 + np.flatnonzero(np.array(nlp.row_blocks) == "conformal_patch")
+    assert patch.size == 4
+    assert np.max(np.abs(jac[patch] - fd_h2[patch]) / scale[patch]) < 2e-2
+    converged[patch] = False
+    assert converged.sum() > 0.9 * (converged.size - gauge.size - patch.size)
     rel = np.abs(jac - fd) / scale
     # measured (CasADi 3.8.2): median 3e-7, 99 % below 1e-4, largest 4e-4 (removal rows, scaled by
     # 1/0.01 mm: 4e-6 mm per unit step). What remains is IDAS's error control on the sensitivities;

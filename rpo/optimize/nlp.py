@@ -25,7 +25,12 @@ Constraints (all scaled to order 1; ``j`` runs over the traced points of a rail,
   no other part of the designed rail comes closer than ``δ`` (the approach at the
   design load) at a distance of ``d`` or more, and near the contact the relative
   curvature is at least ``2 δ / d²`` — so the loaded patch stays about ``2 d``
-  wide and the loaded ΔR on the rigid one (issue "Contact under load").
+  wide and the loaded ΔR on the rigid one (issue "Contact under load") — an objective term
+  (``f_conformity``), not a row;
+* no conformal patch (``NLPSettings.no_conformal_patch``, from ``goals.no_conformal_patch``): every
+  design-range pose's loaded patch width, from its gaps to the traced rail and to the splice's rail
+  beyond the band, within the verification's conformal limit (:mod:`rpo.optimize.conformity`,
+  :meth:`DesignNLP._patch_rows`).
 """
 
 from __future__ import annotations
@@ -1086,6 +1091,7 @@ class DesignNLP:
         t0 = time.perf_counter()
         n_jac = len(self._trace.jacobian_seconds) if self._trace is not None else 0
         attempts = []
+        closest = None
         # a trust region around the start: if Ipopt ends infeasible, solve again in a box shrunk 4 times
         for radius in TRUST_RADII if trust_region else TRUST_RADII[:1]:
             lbx, ubx = self._box(x0, radius)
@@ -1130,8 +1136,12 @@ class DesignNLP:
                     "best_iterate": kept,
                 }
             )
+            if closest is None or viol < closest[0]:
+                closest = (viol, x, g, sol, st, messages)
             if viol <= 1e-4:
                 break
+        # none feasible: the attempt that came closest (its violated blocks name what cannot be met)
+        viol, x, g, sol, st, messages = closest
         wall = time.perf_counter() - t0
         w = x[: self.n_w]
         try:

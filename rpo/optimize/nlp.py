@@ -909,16 +909,30 @@ class DesignNLP:
             u, zr = u[:, keep], zr[:, keep]
             ends = (0, y.size - 1) if side == "left" else (y.size - 1, 0)  # (low-u end, high-u end) poses
             u_end = {e: o[f"y_rail_{side}"][:, e] for e in ends}
+            edge = {e: self._cleared_pose(o, y, side, float(np.sign(y[e]))) for e in ends}
             parts_u, parts_z = [], []
             for e, sign in zip(ends, (-1.0, 1.0), strict=True):
                 steps = np.arange(1, m + 1) * PATCH_SAMPLE_STEP
                 steps = steps[::-1] if sign < 0 else steps
                 q = o[f"y_wheel_{side}"][:, e] + sign * ca.DM(steps).T
                 q = ca.fmin(ca.fmax(q, wheel.y_min), tip)
-                vu, vz = cs.wheel_point[side].map(m)(
-                    q, y[e], o["roll"][:, e], o["z_w"][:, e], ca.repmat(p, 1, m)
-                )
-                vz = vz - splice_drop(sign * (vu - u_end[e]), 2.0 * o[f"B_{side}"][:, e], self.clearance)
+                point = cs.wheel_point[side]
+                vu, _ = point.map(m)(q, y[e], o["roll"][:, e], o["z_w"][:, e], ca.repmat(p, 1, m))
+                # the rope starts at the band end along its tangent (the extreme traced wheel's at its contact)
+                qe = o[f"y_wheel_{side}"][:, e]
+                ua, za = point(qe - 0.05, y[e], o["roll"][:, e], o["z_w"][:, e], p)
+                ub, zb = point(qe + 0.05, y[e], o["roll"][:, e], o["z_w"][:, e], p)
+                tangent = o[f"z_rail_{side}"][:, e] + (zb - za) / (ub - ua) * (vu - u_end[e])
+                # ... under the ceiling: the wheel of the last cleared pose (|y_w| = y_end + RESERVE, interpolated
+                # between grid poses) lowered by the ramp, taken along the ramp's concave hull (splice_drop)
+                cy, cstate, cq = edge[e]
+                qc = q + (cq - qe)
+                for _ in range(2):  # the wheel point of that pose above each sample (du/dq = 1 to 3e-2)
+                    uc, zc = point.map(m)(qc, cy, cstate[0], cstate[1], ca.repmat(p, 1, m))
+                    qc = qc - (uc - vu)
+                uc, zc = point.map(m)(qc, cy, cstate[0], cstate[1], ca.repmat(p, 1, m))
+                ceiling = zc - splice_drop(sign * (vu - u_end[e]), 2.0 * o[f"B_{side}"][:, e], self.clearance)
+                vz = tangent - smooth_pos(tangent - ceiling, 1e-3)
                 # the splice leaves the rail under the stock too (removal only): min(rope, stock), smooth
                 above = vz - (stock.map(m)(vu) - shift)
                 parts_u.append(vu)
@@ -950,6 +964,20 @@ class DesignNLP:
         self.patch_poses = y[poses]
         self._patch_ratios = ca.vertcat(*ratios)
         return rows
+
+    def _cleared_pose(self, o, y, side: str, sigma: float) -> tuple:
+        """The last pose the splice keeps clear on the ``sigma`` side, ``y_w = sigma (y_end + RESERVE)``:
+        ``(y_w, (roll, z_w), y_wheel)``, interpolated linearly between the grid poses around it."""
+        edge = cleared_range((-self.y_end, self.y_end))[1]
+        k, outer, a = flange_side_poses(sigma * y, edge)
+        i = k[-1]
+        if outer is None:
+            return float(y[i]), (o["roll"][:, i], o["z_w"][:, i]), o[f"y_wheel_{side}"][:, i]
+
+        def at(v):
+            return (1 - a) * v[:, i] + a * v[:, outer]
+
+        return sigma * edge, (at(o["roll"]), at(o["z_w"])), at(o[f"y_wheel_{side}"])
 
     def _clearance(self, o, y) -> ca.MX:
         s = self.settings

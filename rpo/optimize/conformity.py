@@ -17,15 +17,15 @@ Patch width of a designed contact
     ``sqrt(2 (δ0 - f) / k_x)``, pressure scale ``c``). Taking the threshold contact's ``c`` and ``k_x``, the
     patch of a gap ``f`` carries the same force when ``∫ (δ0 - f)_+ dy = S_t``: that equation gives its
     ``δ0`` and the patch width is the measure of ``{y: f(y) < δ0}``. For a parabolic gap this is exact at the
-    threshold (width ``W_t`` at ``κ_t``); on the designed rails it over-estimates the KP width
-    (measured against the verification's KP patches of three designs, docs/optimization.md §3) — the
-    conservative side: the NLP's "non-conformal" is the verification's.
+    threshold (width ``W_t`` at ``κ_t``) and on the same side of ``W_t`` as KP for any parabola; on the designed
+    rails it over-estimates the KP width by a few % and is at most 0.034 below it (as a fraction of the
+    reference width, measured against the verification's KP patches, docs/optimization.md §3).
 The gap over the patch
-    The NLP has the rail where it is traced (every grid point of the traced range) and, beyond the traced
-    ends, the splice's rail is under the envelope of the traced wheels: within the clearance ramp (≤ 0.02 mm)
-    the extreme pose's wheel surface. The rail there is taken *as* that surface (the highest rail the splice
-    may leave; conservative), sampled on the extreme wheels beyond their contact. The gap of pose ``k`` to
-    each sample is its vertical gap in the wheelset frame, clipped at 0 (the rail is never above the pose's
+    The NLP has the rail where it is traced (every other grid point of the traced range) and, beyond the
+    traced ends, models the splice's rail (:func:`rpo.design.splice.splice_rail`): its rope starts at the band
+    end along the band's tangent and stays under the wheel of the last pose it keeps clear (``y_end +
+    RESERVE``) lowered by the clearance ramp (:func:`splice_drop`), and under the stock. The gap of pose ``k``
+    to each sample is its vertical gap in the wheelset frame, clipped at 0 (the rail is never above the pose's
     own wheel), times ``cos γ_k`` (normal to the contact), over rail lengths ``Δu / cos γ_k``.
 """
 

@@ -47,6 +47,7 @@ import casadi as ca
 import numpy as np
 from scipy.stats import qmc
 
+from rpo.contact.loaded import CONFORMAL_FACTOR
 from rpo.contact.pair import WheelRailPair
 from rpo.design.dae import DesignDAE
 from rpo.design.integrate import WheelRange, default_wheel_range, trace_design
@@ -55,7 +56,6 @@ from rpo.design.pipeline import least_removal_trace
 from rpo.design.splice import BLEND, TRANSITIONS, cleared_range
 from rpo.design.targets import BandTarget, RRDTarget
 from rpo.errors import SolveError
-from rpo.contact.loaded import CONFORMAL_FACTOR
 from rpo.optimize.conformity import EXTENT_FACTOR, patch_width_function, splice_drop, threshold_contact
 from rpo.optimize.contact_state import CONTACT_STATE_OUTPUTS, contact_state, smooth_pos
 from rpo.optimize.objectives import (
@@ -878,12 +878,13 @@ class DesignNLP:
     def _patch_rows(self, o, y, load: float, shift: ca.MX) -> list[ca.MX]:
         """Loaded patch width within the conformal limit at every design-range pose, side and load.
 
-        :mod:`rpo.optimize.conformity`: the rail is sampled at every traced point and, beyond the traced ends,
-        on the extreme poses' wheels (:data:`EXTENT_FACTOR` threshold half-widths, every
-        :data:`PATCH_SAMPLE_STEP`); each pose's gap to the samples gives its patch width ``W`` at the normal
-        force ``Q / cos γ``. Rows ``(W_t - W) / (0.05 W_t)`` (one unit: 5 % of the limit), one KS block per
-        side and load. ``self.patch_ratio_f`` gives ``CONFORMAL_FACTOR × W / W_t`` (the verification's
-        ``patch_width / hertz_width``) per pose for reports and tests.
+        :mod:`rpo.optimize.conformity`: the rail is sampled at every :data:`PATCH_TRACE_STRIDE`-th traced point
+        and, beyond the traced ends, on the splice's rail (:data:`EXTENT_FACTOR` threshold half-widths, every
+        :data:`PATCH_SAMPLE_STEP`): the smaller of the band end's tangent and the last cleared pose's wheel
+        (:meth:`_cleared_pose`) lowered by the ramp (:func:`splice_drop`), under the stock; each pose's gap to the
+        samples gives its patch width ``W`` at the normal force ``Q / cos γ``. Rows ``(W_t - W) / (0.05 W_t)``
+        (one unit: 5 % of the limit), one KS block per side and load. ``self.patch_ratio_f`` gives
+        ``CONFORMAL_FACTOR × W / W_t`` (the verification's ``patch_width / hertz_width``) per pose.
         """
         s = self.settings
         cs = contact_state(self.dae, self.geometry)

@@ -46,8 +46,10 @@ def test_centre_bounds_are_the_wheel_tread_over_the_rail_head(centre4):
 def test_screening_starts_from_a_better_feasible_candidate(centre4):
     _, nlp = centre4
     p = np.concatenate([nlp.weights_vector(nlp.settings.weights), np.full(5, 1e6)])
-    x, rec = nlp.screen(p, 16)
-    assert rec["candidates"] == 16 and rec["feasible"] >= 1
+    # 32 candidates: with the conformal-patch rows (goals.no_conformal_patch) none of the first 16 Sobol points is
+    # feasible, 3 of 32 are (measured; the best of them is the one 128 candidates choose, objective 0.1203)
+    x, rec = nlp.screen(p, 32)
+    assert rec["candidates"] == 32 and rec["feasible"] >= 1
     assert rec["chosen"] == "screened" and rec["violation"] == 0.0
     assert rec["objective"] < rec["start_objective"]
     # the chosen point, evaluated again: within the bounds and every constraint met
@@ -57,7 +59,7 @@ def test_screening_starts_from_a_better_feasible_candidate(centre4):
     f, _ = nlp.fg_f(x, p)
     assert float(f) == pytest.approx(rec["objective"], rel=1e-12)
     # seeded: the same candidates again
-    x2, rec2 = nlp.screen(p, 16)
+    x2, rec2 = nlp.screen(p, 32)
     np.testing.assert_array_equal(x, x2)
 
 

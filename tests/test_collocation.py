@@ -1,4 +1,4 @@
-"""Direct collocation of the design DAE in the NLP: its derivatives at the start."""
+"""Direct collocation of the design DAE in the NLP: its derivatives at the start, and its optimum against shooting's."""
 
 from __future__ import annotations
 
@@ -93,3 +93,42 @@ def test_collocation_optimum_is_an_optimum_of_the_shooting_nlp(tmp_path):
     # the start (band centre 6.0) is 8.5 % above it (1.3033 -> 1.2007 measured); shooting from the same start
     # stopped at 1.2034 after 400 iterations at Ipopt tol 1e-7 (the valley is flat along the centre)
     assert by_idas < start - 0.02
+
+
+#: band variables that are free at the full NLP's optimum (the knee sits at its upper bound 2.0 mm)
+FREE_BAND = ("band.centre", "band.rate", "band.rate_end", "band.knee_width")
+
+
+@pytest.mark.slow
+def test_collocation_reaches_the_shooting_optimum_of_the_full_nlp():
+    # the full NLP (default weights, 11 variables) of the tread problem, both methods on 0.25 mm nodes, from the
+    # same (screened) start; tight tolerances so that both end at a KKT point, not at Ipopt's acceptable level
+    lp = load_problem(PROBLEM)
+    tight = dict(step=STEP, idas_tol=1e-10, ipopt_tol=1e-7, acceptable_iter=0)
+    col = problem_nlp(lp, settings_of(lp, method="collocation", max_iter=150, **tight)).nlp
+    sho = problem_nlp(lp, settings_of(lp, method="shooting", **tight)).nlp
+    p = np.concatenate([sho.weights_vector(sho.settings.weights), np.full(5, 1e6)])
+    x0, record = sho.screen(p, sho.settings.screening)
+    w0 = x0[: sho.n_w]
+    r = col.solve(start=w0)
+    # exact reduced Hessian: 52 iterations measured (the damped one crept at 3.5 % per iteration past 300)
+    assert r.status == "Solve_Succeeded"
+    own = float(col.fg_f(r.x_full, p)[0])
+    by_idas = float(sho.fg_f(r.w, p)[0])
+    # the trapezoidal rule's error in the objective: measured 0.09 % at 0.25 mm, 5.6-6.2x less per halving of
+    # the nodes; 0.3 % would be a wrong transcription, not the rule
+    assert abs(own - by_idas) < 3e-3 * by_idas
+    assert by_idas < record["objective"] - 0.01  # the screened start: 0.1395 -> 0.1174 measured
+    # the shooting objective is stationary there up to the rule's error: its gradient in the free band variables
+    # (scaled) measured at most 5.2e-4 (0 at shooting's own optimum, 7.4e-7 below in objective and within 0.011 mm;
+    # 0.11 at the screened start, docs/optimization.md); 2e-3 leaves room for another machine's rounding, a
+    # different optimum would show the start's order of magnitude
+    x = ca.MX.sym("w", sho.n_w)
+    gradient = ca.Function("shooting_gradient", [x], [ca.gradient(sho.fg_f(x, p)[0], x)])
+    names = sho.variables.names
+    free = [names.index(n) for n in FREE_BAND]
+    at_optimum = np.abs(np.array(gradient(r.w)).ravel()[free])
+    at_start = np.abs(np.array(gradient(w0)).ravel()[free])
+    assert at_optimum.max() < 2e-3 < 0.1 * at_start.max(), (at_optimum, at_start)
+    # the knee sits at its upper bound (2.0 mm) at the optimum of both methods
+    assert r.values["band.knee"] > 2.0 - 1e-3

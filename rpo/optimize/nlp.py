@@ -69,6 +69,7 @@ from rpo.optimize.transcription import (
     Method,
     SharedJacobian,
     collocation_trace,
+    idas_nodes,
     one_sided,
     output_grid,
     shooting_trace,
@@ -225,6 +226,9 @@ class NLPSettings:
         Ipopt ``print_level``.
     hessian : {"gauss-newton", "limited-memory"}
         Hessian of the Lagrangian (:data:`HESSIAN_OPTIONS`).
+    acceptable_iter : int
+        Ipopt ``acceptable_iter``: iterations at its acceptable level (``acceptable_tol`` 1e-3) that end the
+        solve; 0 turns that exit off (only ``ipopt_tol`` ends it).
     screening : int
         Candidates of the screening stage before a cold-started Ipopt (:meth:`DesignNLP.screen`; a power
         of 2; 0: none, Ipopt starts from the problem's targets).
@@ -262,6 +266,7 @@ class NLPSettings:
     spline_per_side: int = 8
     print_level: int = 0
     hessian: str = "gauss-newton"
+    acceptable_iter: int = 3
     screening: int = 128
     no_conformal_patch: bool = False
     conformal_loads: tuple[float, ...] = (10000.0,)
@@ -475,12 +480,16 @@ class DesignNLP:
             vals = self._trace(wq)
             outs = dict(zip(outs.keys(), vals if isinstance(vals, list | tuple) else [vals], strict=True))
             x_all, w = wq, wq
+            self._nodes_f = None
             eq = ca.MX(0, 1)
             lbx_extra = ubx_extra = x0_extra = np.zeros(0)
         else:
             self._trace = None
             starts = self._collocation_start(start)
             st = collocation_trace(dae, dv, w, start.z0, roll0, self.t_grid, starts)
+            # node states of any design from its IDAS trace (screening, a start at given variables)
+            nodes = idas_nodes(dae, dv, w, start.z0, roll0, self.t_grid, settings.idas_tol)
+            self._nodes_f = ca.Function("collocation_nodes", [w], [nodes])
             outs = self._trace_outputs(st)
             x_all = ca.vertcat(w, st.extra_w)
             eq = st.equalities
@@ -513,20 +522,17 @@ class DesignNLP:
         self.patch_ratio_f = (
             ca.Function("patch_ratios", [x_all], [self._patch_ratios]) if settings.no_conformal_patch else None
         )
-        hessian = settings.hessian if settings.method == "shooting" else "limited-memory"
+        hessian = settings.hessian
         opts = {
             "ipopt.tol": settings.ipopt_tol,
             # the objective is evaluated through IDAS at idas_tol (1e-6 by default): below a scaled NLP error of
             # 1e-3 the iterations only creep (measured on the flagship, objective changes < 1 %)
             "ipopt.acceptable_tol": 1e-3,
-            "ipopt.acceptable_iter": 3,
+            "ipopt.acceptable_iter": settings.acceptable_iter,
             "ipopt.max_iter": settings.max_iter,
             "ipopt.print_level": settings.print_level,
             "ipopt.sb": "yes",
             "print_time": False,
-            # collocation: L-BFGS — the exact Hessian of its MX graph (second derivatives of the DAE residual at
-            # every node) took > 15 min for one solve on lma_cn60_worn_tread at 0.25 mm nodes, and expanding the
-            # graph to SX ran out of 24 GiB; L-BFGS solves it in ~30 s (docs/optimization.md §2)
             **HESSIAN_OPTIONS[hessian],
             "ipopt.mu_strategy": "monotone",
             "ipopt.mu_init": 1e-4,
@@ -541,7 +547,11 @@ class DesignNLP:
             # derivatives (Newton solves over thousands of gap samples) took 15 s to build on the tread problem
             curved = [i for i, name in enumerate(self.row_blocks) if name != "conformal_patch"]
             g_curved = ca.vertcat(*[v[0] for name, v in cons.items() if name != "conformal_patch"])
-            opts["hess_lag"] = self._hessian(x_all, ca.vertcat(weights, eps), f, g_curved, curved, g.numel())
+            pw = ca.vertcat(weights, eps)
+            if settings.method == "shooting":
+                opts["hess_lag"] = self._hessian(x_all, pw, f, g_curved, curved, g.numel())
+            else:
+                opts["hess_lag"] = self._reduced_hessian(x_all, pw, f, g_curved, curved, g.numel(), eq)
         self.solver = ca.nlpsol("design_nlp", "ipopt", nlp, opts)
         # a neighbour's optimum as the start: Ipopt takes its multipliers too and does not push x into the
         # interior again (else a warm start only moves x0)
@@ -578,6 +588,36 @@ class DesignNLP:
         h = ca.hessian(lag, x)[0] + sigma * HESSIAN_DAMPING * ca.MX.eye(x.numel())
         return ca.Function(
             "nlp_hess_l", [x, p, sigma, lam], [ca.triu(h)], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
+        )
+
+    def _reduced_hessian(
+        self, x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX, curved: list[int], ng: int, eq: ca.MX
+    ) -> ca.Function:
+        """Collocation: the exact Hessian of the Lagrangian on the transcription's null space, in the design block.
+
+        With ``E(w, X) = 0`` the transcription (node states ``X``), the directions that keep it are
+        ``T = [I; −E_X⁻¹ E_w]`` (the node states' sensitivities to the design variables ``w``, one sparse solve).
+        The ``n_w × n_w`` matrix ``Tᵀ ∇²L T`` (``L = σ f + λᵀ g`` with the transcription's multipliers: the exact
+        reduced Hessian, ``n_w`` Hessian-vector products) is put in the ``w`` block and zeros elsewhere:
+        ``M = [I 0]`` satisfies ``M T = I``, so on every direction ``T δw`` Ipopt's model has the exact curvature
+        ``δwᵀ Tᵀ∇²L T δw``. The full Hessian of the node states is dense (KS aggregates and the conformity pairs
+        couple every node): formed by CasADi it took 6.4 s per evaluation on ``lma_cn60_worn_tread`` at 0.25 mm
+        against 0.5 s for this one (docs/optimization.md §5). Not damped: the shooting Hessian's damping is for
+        line searches lost in IDAS's noise, which collocation has not (with the damping, the same solve converged
+        linearly, 3.5 % per iteration; measured). As in :meth:`_hessian`, ``g`` holds the rows ``curved`` of the
+        ``ng`` constraints (the transcription among them).
+        """
+        sigma = ca.MX.sym("lam_f")
+        lam = ca.MX.sym("lam_g", ng)
+        lag = sigma * f + ca.dot(lam[curved], g)
+        n_w = self.n_w
+        a = ca.jacobian(eq, x)
+        t = ca.vertcat(ca.MX.eye(n_w), -ca.solve(a[:, n_w:], a[:, :n_w], "csparse"))
+        h = ca.mtimes(t.T, ca.jtimes(ca.gradient(lag, x), x, t))
+        h = 0.5 * (h + h.T)
+        full = ca.diagcat(h, ca.MX(x.numel() - n_w, x.numel() - n_w))
+        return ca.Function(
+            "nlp_hess_l", [x, p, sigma, lam], [ca.triu(full)], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
         )
 
     def _start_trace(self, rrd: RRDTarget, band: BandTarget, roll0: float):
@@ -1020,6 +1060,13 @@ class DesignNLP:
         x = np.concatenate([self.variables.start(), self.x_extra_start])
         return x
 
+    def point(self, w: np.ndarray) -> np.ndarray:
+        """Full NLP vector at the scaled design variables ``w``: collocation's node states from the IDAS trace."""
+        w = np.asarray(w, dtype=float).ravel()[: self.n_w]
+        if self._nodes_f is None:
+            return w.copy()
+        return np.concatenate([w, np.array(self._nodes_f(w)).ravel()])
+
     def evaluate_terms(self, x: np.ndarray) -> dict[str, float]:
         """Unscaled objective terms at a full NLP vector ``x``."""
         v = np.array(self.terms_f(x)).ravel()
@@ -1035,6 +1082,8 @@ class DesignNLP:
         sampled by ``n`` scrambled Sobol points (:data:`SCREEN_SEED`) over their bounds; with the problem's own
         start, each is evaluated by the NLP's own Functions without derivatives (one IDAS trace per branch). The best
         feasible candidate (least objective) is returned, or the least-violating one if none is feasible.
+        Collocation evaluates each candidate at its IDAS trace's node states (:meth:`point`) and leaves the
+        transcription rows (the trapezoidal rule's local error there) out of the violation.
 
         Parameters
         ----------
@@ -1061,14 +1110,18 @@ class DesignNLP:
         cand[1:, idx] = lo + qmc.Sobol(len(idx), scramble=True, seed=SCREEN_SEED).random(n) * (hi - lo)
         f = np.full(n + 1, np.inf)
         viol = np.full(n + 1, np.inf)
+        design_rows = np.array([b != "transcription" for b in self.row_blocks])
+        lbg, ubg = self.lbg[design_rows], self.ubg[design_rows]
         with captured_stderr():
-            for k, x in enumerate(cand):
+            for k in range(n + 1):
                 try:
-                    fk, gk = self.fg_f(x, p)
+                    if k > 0:
+                        cand[k] = self.point(cand[k])
+                    fk, gk = self.fg_f(cand[k], p)
                 except RuntimeError:
                     continue
-                gk = np.array(gk).ravel()
-                v = max(np.max(self.lbg - gk, initial=0.0), np.max(gk - self.ubg, initial=0.0))
+                gk = np.array(gk).ravel()[design_rows]
+                v = max(np.max(lbg - gk, initial=0.0), np.max(gk - ubg, initial=0.0))
                 if np.isfinite(float(fk)) and np.isfinite(v):
                     f[k], viol[k] = float(fk), float(v)
         feasible = viol <= 0.0
@@ -1094,8 +1147,12 @@ class DesignNLP:
         epsilon: dict[str, float] | None = None,
         warm: NLPResult | WarmStart | None = None,
         trust_region: bool = True,
+        start: np.ndarray | None = None,
     ) -> NLPResult:
         """Solve for the given weights and ε bounds (unscaled, in the units of each term).
+
+        ``start``: scaled design variables to cold-start from instead of the screened start (collocation's
+        node states from their IDAS trace, :meth:`point`), e.g. the other method's optimum.
 
         ``trust_region``: when Ipopt ends infeasible, solve again in boxes around the start shrunk by
         :data:`TRUST_RADII` (a Pareto chain turns it off for its warm-started points: an ε level that is not
@@ -1115,7 +1172,9 @@ class DesignNLP:
         x0 = self.x_start() if warm is None else warm.x
         start_terms = self.evaluate_terms(self.x_start())
         screening: dict = {}
-        if warm is None and self.settings.screening > 0 and self.settings.method == "shooting":
+        if start is not None:
+            x0 = self.point(start)
+        elif warm is None and self.settings.screening > 0:
             x0, screening = self.screen(np.concatenate([wv, ev]), self.settings.screening)
         t0 = time.perf_counter()
         n_jac = len(self._trace.jacobian_seconds) if self._trace is not None else 0
@@ -1150,8 +1209,11 @@ class DesignNLP:
             viol = float(max(np.max(self.lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
             best = self._best.best
             kept = None
-            if best is not None and (viol > 1e-6 or float(sol["f"]) > best[0]):
-                # Ipopt ended infeasible or above its best feasible iterate (restoration phase): keep that one
+            converged = st.get("return_status") == "Solve_Succeeded" and viol <= 1e-6
+            if best is not None and not converged and (viol > 1e-6 or float(sol["f"]) > best[0]):
+                # Ipopt ended infeasible or above its best feasible iterate (restoration phase): keep that one;
+                # a point that meets Ipopt's full tolerance is a KKT point and stays the answer (an earlier
+                # iterate below it lies in another basin the barrier steered away from)
                 x, kept = best[1], best[2]
                 g = np.array(self.g_f(x, args["p"])).ravel()
                 viol = float(max(np.max(self.lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))

@@ -44,6 +44,7 @@ __all__ = [
     "one_sided",
     "shooting_trace",
     "collocation_trace",
+    "idas_nodes",
 ]
 
 Method = Literal["shooting", "collocation"]
@@ -307,6 +308,29 @@ def collocation_trace(
     return SymbolicTrace(
         branches[0], branches[1], extra, s, np.full(s.size, -np.inf), np.full(s.size, np.inf), ca.vertcat(*eqs)
     )
+
+
+def idas_nodes(
+    dae: DesignDAE,
+    dv: DesignVariables,
+    w: ca.MX,
+    z0_guess: np.ndarray,
+    roll_fixed: float,
+    t_grid: np.ndarray,
+    tol: float,
+) -> ca.MX:
+    """Collocation's node variables at the design ``w``, from the IDAS trace (:func:`shooting_trace`).
+
+    In the order of :attr:`SymbolicTrace.extra_w` of :func:`collocation_trace`: the centre's algebraic
+    states, then per branch (plus, minus) the node ``x`` and ``z`` column by column. A collocation start
+    at any design (a screened candidate, another method's optimum): its transcription residuals are then
+    the trapezoidal rule's local error, not a design violation.
+    """
+    st = shooting_trace(dae, dv, w, z0_guess, roll_fixed, t_grid, tol)
+    parts = [st.plus.z[:, 0]]
+    for br in (st.plus, st.minus):
+        parts += [ca.vec(br.x[:, 1:]), ca.vec(br.z[:, 1:])]
+    return ca.vertcat(*parts)
 
 
 def _call_or_nan(fun: ca.Function, args: list, owner) -> list:

@@ -498,8 +498,8 @@ class OptimizeSpec(_Strict):
     hessian: Annotated[
         Literal["gauss-newton", "limited-memory"],
         Field(
-            description="Hessian of the Lagrangian (shooting): damped Gauss-Newton (trace 2nd derivatives dropped) "
-            "or L-BFGS; collocation always uses L-BFGS"
+            description="Hessian of the Lagrangian: gauss-newton (shooting: damped, the trace's 2nd derivatives "
+            "dropped; collocation: exact, reduced to the design variables) or L-BFGS"
         ),
     ] = "gauss-newton"
     screening: Annotated[

@@ -121,8 +121,8 @@ def test_collocation_reaches_the_shooting_optimum_of_the_full_nlp():
     assert by_idas < record["objective"] - 0.01  # the screened start: 0.1395 -> 0.1174 measured
     # the shooting objective is stationary there up to the rule's error: its gradient in the free band variables
     # (scaled) measured at most 5.2e-4 (0 at shooting's own optimum, 7.4e-7 below in objective and within 0.011 mm;
-    # 0.11 at the screened start, docs/optimization.md); 2e-3 leaves room for another machine's rounding, a
-    # different optimum would show the start's order of magnitude
+    # 0.11 at the screened start, docs/optimization.md); 2e-3 leaves room for another machine's rounding, while a
+    # point away from a shooting optimum shows the start's order of magnitude (the bound is 1/10 of the start's)
     x = ca.MX.sym("w", sho.n_w)
     gradient = ca.Function("shooting_gradient", [x], [ca.gradient(sho.fg_f(x, p)[0], x)])
     names = sho.variables.names

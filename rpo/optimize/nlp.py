@@ -81,9 +81,10 @@ __all__ = ["NLPSettings", "NLPResult", "WarmStart", "DesignNLP"]
 
 #: trust-region radii tried in turn (fraction of each variable's bound range) while Ipopt ends infeasible
 TRUST_RADII = (1.0, 0.25, 0.0625)
-#: Ipopt options of each Hessian choice (``NLPSettings.hessian``): the generalised Gauss-Newton one is exact on
-#: the explicit functions of the trace (objective terms, KS aggregates) and drops the trace's own second
-#: derivatives (:class:`rpo.optimize.transcription.SharedJacobian`); L-BFGS as before
+#: Ipopt options of each Hessian choice (``NLPSettings.hessian``): "gauss-newton" is, for shooting, exact on the
+#: explicit functions of the trace (objective terms, KS aggregates) and drops the trace's own second derivatives
+#: (:class:`rpo.optimize.transcription.SharedJacobian`), for collocation the exact reduced Hessian
+#: (:meth:`DesignNLP._reduced_hessian`); L-BFGS as before
 HESSIAN_OPTIONS = {
     "gauss-newton": {"ipopt.hessian_approximation": "exact"},
     "limited-memory": {
@@ -522,7 +523,6 @@ class DesignNLP:
         self.patch_ratio_f = (
             ca.Function("patch_ratios", [x_all], [self._patch_ratios]) if settings.no_conformal_patch else None
         )
-        hessian = settings.hessian
         opts = {
             "ipopt.tol": settings.ipopt_tol,
             # the objective is evaluated through IDAS at idas_tol (1e-6 by default): below a scaled NLP error of
@@ -533,7 +533,7 @@ class DesignNLP:
             "ipopt.print_level": settings.print_level,
             "ipopt.sb": "yes",
             "print_time": False,
-            **HESSIAN_OPTIONS[hessian],
+            **HESSIAN_OPTIONS[settings.hessian],
             "ipopt.mu_strategy": "monotone",
             "ipopt.mu_init": 1e-4,
             "ipopt.nlp_scaling_method": "gradient-based",
@@ -542,7 +542,7 @@ class DesignNLP:
         self._p_now = np.zeros(2 * len(TERMS))
         self._best = BestIterate("best_iterate", self.lbx.size, lbg.size, 2 * len(TERMS), self._is_feasible)
         opts["iteration_callback"] = self._best
-        if hessian == "gauss-newton":
+        if settings.hessian == "gauss-newton":
             # the conformal-patch rows enter by their exact Jacobian but not in the Hessian: their second
             # derivatives (Newton solves over thousands of gap samples) took 15 s to build on the tread problem
             curved = [i for i, name in enumerate(self.row_blocks) if name != "conformal_patch"]

@@ -102,8 +102,8 @@ FREE_BAND = ("band.centre", "band.rate", "band.rate_end", "band.knee_width")
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="passed on main 67eee2e; with the convex-head rows of 020eaaf Ipopt's dual infeasibility cycles at "
-    "0.05-0.8 and neither method converges at tol 1e-7 (docs/optimization.md, 'Not yet on main')",
+    reason="passed on main 67eee2e; on f1ea2fb (convex rows of 020eaaf) Ipopt stalled, on 6c4c0eb (cut-depth "
+    "rows) its line search fails at tol 1e-7 (docs/optimization.md, 'Not yet on main')",
 )
 def test_collocation_reaches_the_shooting_optimum_of_the_full_nlp():
     # the full NLP (default weights, 11 variables) of the tread problem, both methods on 0.25 mm nodes, from the

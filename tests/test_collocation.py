@@ -100,8 +100,10 @@ FREE_BAND = ("band.centre", "band.rate", "band.rate_end", "band.knee_width")
 
 
 @pytest.mark.slow
+# not strict: on current main the line search fails (deterministically here, but another machine's floating
+# point may let it converge, which must not fail CI); an XPASS in the report says the marker can go
 @pytest.mark.xfail(
-    strict=True,
+    strict=False,
     reason="passed on main 67eee2e; on f1ea2fb (convex rows of 020eaaf) Ipopt stalled, on 6c4c0eb (cut-depth "
     "rows) its line search fails at tol 1e-7 (docs/optimization.md, 'Not yet on main')",
 )

@@ -392,13 +392,20 @@ class _Tick:
         self.progress(n, self.total)
 
 
-def _drain(ticks, progress, total: int) -> None:
-    """Tell ``progress`` the points the workers have finished since the last call."""
+def _drain(ticks, progress, total: int, until: int = 0, timeout: float = 0.0) -> int:
+    """Tell ``progress`` the points the workers have finished since the last call; returns how many.
+
+    With ``until``, waits up to ``timeout`` [s] for that many (a worker's last tick may still be in its queue's
+    feeder thread when its chain's result has already arrived).
+    """
+    n = 0
     while True:
         try:
-            progress(ticks.get_nowait(), total)
+            k = ticks.get(timeout=timeout) if n < until else ticks.get_nowait()
         except queue.Empty:
-            return
+            return n
+        progress(k, total)
+        n += k
 
 
 def _run_all(
@@ -438,12 +445,13 @@ def _run_all(
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(ticks,))
     try:
         pending = {pool.submit(run_chain, path, g, worn, w) for g, w in zip(groups, starts, strict=True)}
+        told = 0
         while pending:
             done, pending = wait(pending, timeout=PROGRESS_POLL_S, return_when=FIRST_COMPLETED)
-            _drain(ticks, progress, total)
+            told += _drain(ticks, progress, total)
             for fut in done:
                 results += fut.result()
-        _drain(ticks, progress, total)
+        _drain(ticks, progress, total, until=len(results) - told, timeout=PROGRESS_POLL_S)
     except BaseException:
         for proc in list((pool._processes or {}).values()):
             proc.terminate()

@@ -8,10 +8,11 @@ at the same normal force ``N``.
 Threshold contact
     The KP contact of a parabolic gap ``f(y) = κ y² / 2`` (longitudinal curvature ``1 / r0``) is exactly as
     wide as the criterion, ``W_t = 1.25 w_ref(N)``, for one curvature ``κ_t`` (:func:`threshold_contact`,
-    bisection on the KP width): 2.25e-3 /mm for r0 = 430 mm — a contact of relative radius 445 mm against the
-    reference's 300 mm. KP's patch is where the gap is below its virtual penetration ``δ0``; at the threshold
-    ``δ0_t = κ_t (W_t/2)² / 2`` and the "load" ``S_t = ∫ (δ0_t - f)_+ dy = (4/3) δ0_t W_t / 2``. KP is
-    self-similar in the force (lengths ∝ N^(1/3), gaps ∝ N^(2/3)), so ``κ_t`` does not depend on the load.
+    bisection on the KP width): 2.27e-3 /mm for r0 = 430 mm (2.266e-3 at 10 kN, 2.273e-3 at 83.4 kN) — a
+    contact of relative radius 440 mm against the reference's 300 mm. KP's patch is where the gap is below its
+    virtual penetration ``δ0``; at the threshold ``δ0_t = κ_t (W_t/2)² / 2`` and the "load"
+    ``S_t = ∫ (δ0_t - f)_+ dy = (4/3) δ0_t W_t / 2``. KP is self-similar in the force (lengths ∝ N^(1/3),
+    gaps ∝ N^(2/3)), so ``κ_t`` does not depend on the load (up to the strip grid: 0.3 % between the loads).
 Patch width of a designed contact
     KP's normal force is ``N = (π c / k_x) ∫ (δ0 - f(y))_+ dy`` (semi-elliptic strips of half-length
     ``sqrt(2 (δ0 - f) / k_x)``, pressure scale ``c``). Taking the threshold contact's ``c`` and ``k_x``, the

@@ -73,8 +73,11 @@ def test_collocation_optimum_is_an_optimum_of_the_shooting_nlp(tmp_path):
     path = tmp_path / "reduced.yaml"
     path.write_text(text + REDUCED)
     lp = load_problem(path)
-    col = problem_nlp(lp, settings_of(lp, method="collocation")).nlp
-    sho = problem_nlp(lp, settings_of(lp, method="shooting", idas_tol=1e-10)).nlp
+    # the methods' comparison of the previous stop, without the conformal-patch rows added after it: with them it
+    # is another problem (the start violates them; collocation's constrained optimum 2.490 against the start's
+    # 1.303, measured on main 8fb8647), not the comparison this test is about
+    col = problem_nlp(lp, settings_of(lp, method="collocation", no_conformal_patch=False)).nlp
+    sho = problem_nlp(lp, settings_of(lp, method="shooting", idas_tol=1e-10, no_conformal_patch=False)).nlp
 
     def objective(t):
         return t["f_stress"] + t["f_removal"] / 10.0 + t["f_conformity"]

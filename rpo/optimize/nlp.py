@@ -142,6 +142,33 @@ def ks_block(rows: list[ca.MX]) -> tuple[ca.MX, np.ndarray, float]:
     return expr, lower, np.inf
 
 
+class TraceSymbols:
+    """Symbols standing for the trace outputs ``o`` and the least-removal ``shift``: a block of rows built on them
+    becomes one Function of the trace, called on the real outputs (:meth:`call`).
+
+    A block of thousands of gap evaluations aggregated into a few KS rows, inline in the NLP graph, is
+    differentiated by CasADi's forward mode: one sweep through every gap per design variable (11 on the flagship).
+    As a Function with ``jac_penalty`` 0 its Jacobian is formed whole, in reverse mode (one sweep per KS row), and
+    multiplied by the trace's: the same Jacobian (measured within 1.3e-13 of 146 on the flagship's constraint
+    Jacobian) at a fraction of the cost (flagship ``jac_g`` 0.50-0.75 s -> 0.22-0.24 s measured, docs §7).
+    """
+
+    def __init__(self, o: dict[str, ca.MX], shift: ca.MX) -> None:
+        self._values = [*o.values(), shift]
+        self.o = {k: ca.MX.sym(k, v.sparsity()) for k, v in o.items()}
+        self.shift = ca.MX.sym("shift", shift.sparsity())
+
+    def call(self, name: str, expr: ca.MX) -> ca.MX:
+        """``expr`` (of :attr:`o` and :attr:`shift`) at the real trace outputs, through one Function ``name``."""
+        fun = ca.Function(name, [*self.o.values(), self.shift], [expr], {"jac_penalty": 0})
+        return fun(*self._values)
+
+    def ks_block(self, name: str, rows: list[ca.MX]) -> tuple[ca.MX, np.ndarray, float]:
+        """:func:`ks_block` of rows built on the symbols, through one Function ``name``."""
+        expr, lower, upper = ks_block(rows)
+        return self.call(name, expr), lower, upper
+
+
 def ks_min(v: ca.MX, rho: float) -> ca.MX:
     """Smooth minimum ``m - log(Σ exp(-ρ (v - m))) / ρ`` (``m = min v``; ``<= min v``, within ``log(n)/ρ``)."""
     m = ca.mmin(v)
@@ -549,7 +576,15 @@ class DesignNLP:
             g_curved = ca.vertcat(*[v[0] for name, v in cons.items() if name != "conformal_patch"])
             pw = ca.vertcat(weights, eps)
             if settings.method == "shooting":
-                opts["hess_lag"] = self._hessian(x_all, pw, f, g_curved, curved, g.numel())
+                # f_conformity (thousands of pose-point gaps) by its Gauss-Newton form: out of f and its ε row
+                ic = TERMS.index("f_conformity")
+                rest = ca.vertcat(*[0 if n == "f_conformity" else terms[n] / SCALES[n] for n in TERMS])
+                kept = [(name, v[0]) for name, v in cons.items() if name != "conformal_patch"]
+                g_rest = ca.vertcat(*[rest - eps if name == "epsilon" else v for name, v in kept])
+                eps_row = self.row_blocks.index("epsilon") + ic
+                opts["hess_lag"] = self._hessian(
+                    x_all, pw, ca.dot(weights, rest), g_rest, curved, g.numel(), (weights[ic], eps_row)
+                )
             else:
                 opts["hess_lag"] = self._reduced_hessian(x_all, pw, f, g_curved, curved, g.numel(), eq)
         self.solver = ca.nlpsol("design_nlp", "ipopt", nlp, opts)
@@ -572,8 +607,10 @@ class DesignNLP:
         g = np.array(self.g_f(x, self._p_now)).ravel()
         return bool(np.all(np.isfinite(g)) and np.all(g >= self.lbg - 1e-6) and np.all(g <= self.ubg + 1e-6))
 
-    def _hessian(self, x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX, curved: list[int], ng: int) -> ca.Function:
-        """Generalised Gauss-Newton Hessian of the Lagrangian, damped: ``σ (∇²f + d I) + Σ λ_i ∇²g_i``.
+    def _hessian(
+        self, x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX, curved: list[int], ng: int, conformity: tuple[ca.MX, int]
+    ) -> ca.Function:
+        """Generalised Gauss-Newton Hessian of the Lagrangian, damped: ``σ (∇²f + d I) + Σ λ_i ∇²g_i + c 2 JᵣᵀJᵣ``.
 
         The trace's second derivatives are zero (:class:`rpo.optimize.transcription.SharedJacobian`), so
         ``∇²`` is exact on the explicit functions of the trace only. Directions that no term curves (a band
@@ -581,11 +618,20 @@ class DesignNLP:
         boundary rule and line searches lost in IDAS's noise (measured on the flagship): the damping bounds
         them (``d`` = :data:`HESSIAN_DAMPING`); it changes the steps, not the KKT point. ``g`` holds the rows
         ``curved`` of the ``ng`` constraints; the others enter Ipopt by their Jacobian alone.
+
+        ``f`` and ``g`` leave out ``f_conformity = |r|²`` (:attr:`_conformity_residuals`): it enters by its
+        Gauss-Newton form ``2 JᵣᵀJᵣ`` (``Jᵣ`` the residuals' Jacobian, exact where ``r = 0``, i.e. wherever the
+        clearance holds) with the coefficient ``c = σ w + λ_ε`` (``conformity``: its weight in ``p`` and the row of
+        its ε bound). Its exact second derivatives, forward-over-reverse sweeps through every pose-point gap, took
+        half of the Hessian's time (0.19 of 0.38 s on the flagship; 2 JᵣᵀJᵣ: forward sweeps only, docs §7).
         """
         sigma = ca.MX.sym("lam_f")
         lam = ca.MX.sym("lam_g", ng)
         lag = sigma * f + ca.dot(lam[curved], g)
-        h = ca.hessian(lag, x)[0] + sigma * HESSIAN_DAMPING * ca.MX.eye(x.numel())
+        weight, eps_row = conformity
+        jr = ca.jacobian(self._conformity_residuals, x)
+        gn = 2.0 * (sigma * weight + lam[eps_row]) / SCALES["f_conformity"] * ca.mtimes(jr.T, jr)
+        h = ca.hessian(lag, x)[0] + gn + sigma * HESSIAN_DAMPING * ca.MX.eye(x.numel())
         return ca.Function(
             "nlp_hess_l", [x, p, sigma, lam], [ca.triu(h)], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
         )
@@ -721,9 +767,10 @@ class DesignNLP:
             du = ui[:, 1:] - ui[:, :-1]
             area = area + ca.fabs(ca.mtimes(0.5 * (gi[:, 1:] + gi[:, :-1]), du.T))
         terms["f_removal"] = area
+        ts = TraceSymbols(o, shift)
         if self.max_gauge_widening is not None:
-            cons["gauge_widening"] = ks_block(self._gauge_rows(o, y, shift))
-        cons["cut_depth"] = ks_block(self._cut_rows(o, y, shift, max_removal))
+            cons["gauge_widening"] = ts.ks_block("gauge_rows", self._gauge_rows(ts.o, y, ts.shift))
+        cons["cut_depth"] = ts.ks_block("cut_rows", self._cut_rows(ts.o, y, ts.shift, max_removal))
         rem = ca.vertcat(*removal_rows)
         # the pointwise conditions enter as one Kreisselmeier-Steinhauser minimum per block and side
         # (KS <= min, so the aggregate is conservative by at most log(n) / ρ): a few rows instead of
@@ -759,12 +806,15 @@ class DesignNLP:
             ye = float(dv.band.y_end)
             cons["band_monotone"] = (2 * vals["band.rate"] * ye - vals["band.travel"], 1e-3, np.inf)
         if self.settings.no_conformal_patch:
-            rows = self._patch_rows(o, y, load, shift)
-            cons["conformal_patch"] = ks_block(rows)
+            rows, ratios = self._patch_rows(ts.o, y, load, ts.shift)
+            cons["conformal_patch"] = ts.ks_block("patch_rows", rows)
+            self._patch_ratios = ts.call("patch_ratio_rows", ratios)
         clearance = self._clearance(o, y)
         # clearance/conformity as a smooth objective term: (1/K) Σ_kj max(-h_kj, 0)², h in units of δ
         n_poses = len([k for k in range(0, y.size) if abs(y[k]) <= self.y_end + 1e-9])
-        terms["f_conformity"] = ca.sumsqr(smooth_pos(-clearance, 1e-3)) / max(n_poses, 1)
+        #: f_conformity = |r|² (the shooting Hessian takes its Gauss-Newton form 2 JᵣᵀJᵣ, :meth:`_hessian`)
+        self._conformity_residuals = smooth_pos(-clearance, 1e-3) / np.sqrt(max(n_poses, 1))
+        terms["f_conformity"] = ca.sumsqr(self._conformity_residuals)
         return terms, cons
 
     def _gauge_rows(self, o, y, shift) -> list[ca.MX]:
@@ -915,7 +965,7 @@ class DesignNLP:
             )
         return self._normal_gaps[side]
 
-    def _patch_rows(self, o, y, load: float, shift: ca.MX) -> list[ca.MX]:
+    def _patch_rows(self, o, y, load: float, shift: ca.MX) -> tuple[list[ca.MX], ca.MX]:
         """Loaded patch width within the conformal limit at every design-range pose, side and load.
 
         :mod:`rpo.optimize.conformity`: the rail is sampled at every :data:`PATCH_TRACE_STRIDE`-th traced point
@@ -923,8 +973,8 @@ class DesignNLP:
         :data:`PATCH_SAMPLE_STEP`): the smaller of the band end's tangent and the last cleared pose's wheel
         (:meth:`_cleared_pose`) lowered by the ramp (:func:`splice_drop`), under the stock; each pose's gap to the
         samples gives its patch width ``W`` at the normal force ``Q / cos γ``. Rows ``(W_t - W) / (0.05 W_t)``
-        (one unit: 5 % of the limit), one KS block per side and load. ``self.patch_ratio_f`` gives
-        ``CONFORMAL_FACTOR × W / W_t`` (the verification's ``patch_width / hertz_width``) per pose.
+        (one unit: 5 % of the limit), one KS block per side and load; and ``CONFORMAL_FACTOR × W / W_t`` (the
+        verification's ``patch_width / hertz_width``) per (side, load) row and pose (``self.patch_ratio_f``).
         """
         s = self.settings
         cs = contact_state(self.dae, self.geometry)
@@ -1003,8 +1053,7 @@ class DesignNLP:
                 ratios.append(CONFORMAL_FACTOR * W / wt)
         self.patch_loads = loads
         self.patch_poses = y[poses]
-        self._patch_ratios = ca.vertcat(*ratios)
-        return rows
+        return rows, ca.vertcat(*ratios)
 
     def _cleared_pose(self, o, y, side: str, sigma: float) -> tuple:
         """The last pose the splice keeps clear on the ``sigma`` side, ``y_w = sigma (y_end + RESERVE)``:

@@ -66,7 +66,12 @@ def test_every_sweep_point_carries_the_goal_bounds(tmp_path):
     # ε range beyond the weighted points' own front
     results.append(({"f_rrd": 0.1, "f_stress": 5.0, "f_removal": 50.0}, None, warm))
     groups, starts = epsilon_chains(lp, results, 2, goal)
-    assert len(groups) == len(starts) == 2
+    assert len(groups) == len(starts) == 4  # n_chains (2) chains per bounded term
+    for name in ("f_stress", "f_removal"):
+        levels = [p.epsilon[name] for chain in groups for p in chain if name in p.epsilon and p.weights[name] == 0]
+        # every level once, loosest first within and across the term's chains (each chain warm-starts along it)
+        assert len(levels) == lp.problem.optimize.pareto.epsilon_points
+        assert np.all(np.diff(levels) < 0)
     for chain in groups:
         for p in chain:
             (name,) = set(p.epsilon) - set(goal)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -296,7 +297,8 @@ def test_pareto_progress_is_told_per_point_not_per_chain(monkeypatch, workers):
 
     monkeypatch.setattr(pareto, "run_chain", _ticking_chain)
     calls = []
-    rows = pareto._run_all("unused.yaml", [[1, 2, 3], [4, 5]], None, workers, None, lambda n, t: calls.append((n, t)))
+    with pareto._LocalWorkers(workers) if workers > 1 else contextlib.nullcontext() as local:
+        rows = pareto._run_all("unused.yaml", [[1, 2, 3], [4, 5]], None, local, None, lambda n, t: calls.append((n, t)))
     assert sorted(r["id"] for r, _, _ in rows) == [1, 2, 3, 4, 5]
     assert calls[0] == (0, 5) and sum(n for n, _ in calls) == 5 and len(calls) == 1 + 5
 
@@ -318,8 +320,8 @@ def test_pareto_workers_end_at_once_on_an_interrupt(monkeypatch):
     monkeypatch.setattr(pareto, "run_chain", _slow_chain)
     threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT)).start()
     t0 = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt):
-        pareto._run_all("unused.yaml", [[1], [2]], None, 2, None, lambda done, total: None)
+    with pytest.raises(KeyboardInterrupt), pareto._LocalWorkers(2) as local:
+        pareto._run_all("unused.yaml", [[1], [2]], None, local, None, lambda done, total: None)
     assert time.perf_counter() - t0 < 10.0  # the chains would take 60 s
     import multiprocessing
 

@@ -34,6 +34,7 @@ import queue
 import signal
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -408,15 +409,62 @@ def _drain(ticks, progress, total: int, until: int = 0, timeout: float = 0.0) ->
         n += k
 
 
+class _LocalWorkers:
+    """The local worker processes of a whole sweep (both stages), each building the problem's NLP once.
+
+    A context manager: the workers ignore SIGINT (a Ctrl-C reaches the whole process group, and CasADi would
+    turn it into a failed point and go on); the parent handles it, and on any exception leaving the block ends
+    them at once. Each worker puts a tick on a queue after every point, which the parent turns into progress
+    while it waits.
+    """
+
+    def __init__(self, workers: int) -> None:
+        self.ticks = multiprocessing.get_context().Queue()
+        self.pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(self.ticks,))
+        self.workers = workers
+
+    def prebuild(self, path: str) -> None:
+        """Let every worker build the NLP now (e.g. while the parent designs the problem's own rails).
+
+        Not waited for, and a failure is left to the chains (each reports it as its points' status); with
+        every worker idle each takes one build, else a second build is a cached no-op.
+        """
+        for _ in range(self.workers):
+            self.pool.submit(_nlp_of, path)
+
+    def run(self, path: str, groups, worn, starts, progress, total: int) -> list:
+        pending = {self.pool.submit(run_chain, path, g, worn, w) for g, w in zip(groups, starts, strict=True)}
+        results, told = [], 0
+        while pending:
+            done, pending = wait(pending, timeout=PROGRESS_POLL_S, return_when=FIRST_COMPLETED)
+            told += _drain(self.ticks, progress, total)
+            for fut in done:
+                results += fut.result()
+        _drain(self.ticks, progress, total, until=len(results) - told, timeout=PROGRESS_POLL_S)
+        return results
+
+    def __enter__(self) -> _LocalWorkers:
+        return self
+
+    def __exit__(self, kind, value, traceback) -> None:
+        if kind is None:
+            self.pool.shutdown()
+            return
+        for proc in list((self.pool._processes or {}).values()):
+            proc.terminate()
+        self.pool.shutdown(wait=False, cancel_futures=True)
+
+
 def _run_all(
     path: str,
     groups: list[list[SweepPoint]],
     worn: PeakPressure | None,
-    workers: int,
+    local: _LocalWorkers | None,
     scheduler: str | None,
     progress,
     starts: list[WarmStart | None] | None = None,
 ) -> list:
+    """The chains of one stage on the Dask cluster at ``scheduler``, on the ``local`` workers, or in this process."""
     results = []
     total = sum(len(g) for g in groups)
     starts = starts or [None] * len(groups)
@@ -433,32 +481,12 @@ def _run_all(
                 results += res
                 progress(len(res), total)
         return results
-    if workers <= 1:
+    if local is None:
         tick = _Tick(progress, total)
         for g, w in zip(groups, starts, strict=True):
             results += run_chain(path, g, worn, w, tick)
         return results
-    # the workers ignore SIGINT (a Ctrl-C reaches the whole process group, and CasADi would turn it into a
-    # failed point and go on); the parent handles it, and on any interruption ends the workers at once. Each
-    # worker puts a tick on a queue after every point, which the parent turns into progress while it waits.
-    ticks = multiprocessing.get_context().Queue()
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(ticks,))
-    try:
-        pending = {pool.submit(run_chain, path, g, worn, w) for g, w in zip(groups, starts, strict=True)}
-        told = 0
-        while pending:
-            done, pending = wait(pending, timeout=PROGRESS_POLL_S, return_when=FIRST_COMPLETED)
-            told += _drain(ticks, progress, total)
-            for fut in done:
-                results += fut.result()
-        _drain(ticks, progress, total, until=len(results) - told, timeout=PROGRESS_POLL_S)
-    except BaseException:
-        for proc in list((pool._processes or {}).values()):
-            proc.terminate()
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown()
-    return results
+    return local.run(path, groups, worn, starts, progress, total)
 
 
 def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | None = None, progress=None) -> ParetoRun:
@@ -479,6 +507,27 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
     workers = cfg.workers if workers is None else workers
     progress = progress or (lambda *_: None)
     path = str(Path(lp.path).resolve())
+    with _LocalWorkers(workers) if workers > 1 and not scheduler else nullcontext() as local:
+        if local is not None:
+            local.prebuild(path)
+        stages = _sweep(lp, path, workers, local, scheduler, progress)
+    results, goal, own, worn, t_own, t_weighted = stages
+    wall = time.perf_counter() - t0
+    times = {
+        "wall": wall,
+        "own_design": t_own,
+        "weighted_stage": t_weighted,
+        "epsilon_stage": wall - t_own - t_weighted,
+    }
+    return _summarise(lp, results, goal, own, worn, times, workers, scheduler)
+
+
+def _sweep(
+    lp: LoadedProblem, path: str, workers: int, local: _LocalWorkers | None, scheduler: str | None, progress
+) -> tuple:
+    """The problem's own design (goal bounds), the weighted-sum stage, then the ε chains (results and times)."""
+    t0 = time.perf_counter()
+    cfg = lp.problem.optimize.pareto
     goal, own, original = None, None, None
     if cfg.goal_constraints:
         from rpo.problem.run import solve
@@ -500,11 +549,18 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
     points = sweep_points(lp, goal)
     n_chains = max(workers, 1)
     t_own = time.perf_counter() - t0
-    results = _run_all(path, chains(points, n_chains), worn, workers, scheduler, progress)
+    results = _run_all(path, chains(points, n_chains), worn, local, scheduler, progress)
     t_weighted = time.perf_counter() - t0 - t_own
     groups, starts = epsilon_chains(lp, results, n_chains, goal)
     if groups:
-        results += _run_all(path, groups, worn, workers, scheduler, progress, starts)
+        results += _run_all(path, groups, worn, local, scheduler, progress, starts)
+    return results, goal, own, worn, t_own, t_weighted
+
+
+def _summarise(
+    lp: LoadedProblem, results: list, goal, own, worn: PeakPressure, times: dict, workers: int, scheduler: str | None
+) -> ParetoRun:
+    """The table, the verified front, the knee and the summary of a finished sweep."""
     rows = [r for r, _, _ in results]
     profiles = {r["id"]: p for r, p, _ in results if p is not None}
     chosen = {r["id"]: r.pop("chosen") for r in rows if "chosen" in r}
@@ -539,13 +595,13 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
         "hypervolume": front.hypervolume() if nd.any() else 0.0,
         "hypervolume_reference": front.reference_point().tolist() if nd.any() else None,
         "objectives": list(OBJECTIVES),
-        "wall_time_s": time.perf_counter() - t0,
+        "wall_time_s": times["wall"],
         # where the time goes: the own design (goal bounds), the two sweep stages (wall), and the sums over the
         # points of the Ipopt and verification times (CPU of the workers, roughly)
         "time_s": {
-            "own_design": t_own,
-            "weighted_stage": t_weighted,
-            "epsilon_stage": time.perf_counter() - t0 - t_own - t_weighted,
+            "own_design": times["own_design"],
+            "weighted_stage": times["weighted_stage"],
+            "epsilon_stage": times["epsilon_stage"],
             "nlp_sum": float(np.nansum(table.wall_time_s.to_numpy(float))),
             "verify_sum": float(np.nansum(table.verify_time_s.to_numpy(float))),
         },
@@ -589,9 +645,10 @@ def epsilon_chains(
     front: the verified weighted points that no other dominates in the NLP terms the sweep trades (with
     ``goal``: f_rrd, f_stress, f_removal; without: all four) — the payoff range of the ε-constraint method,
     not stretched by a dominated outlier (on the goal-constrained flagship one weighted point removed 47 mm²
-    where the front spans 2.6-6.7 mm²). Each chain runs from the loosest level to the tightest (small steps,
-    each point warm-started from the previous) and starts from the weighted-sum optimum nearest to its first
-    level among those meeting it. (Running from the tightest level, started at the weighted optimum meeting
+    where the front spans 2.6-6.7 mm²). Each term's levels form ``n_chains`` contiguous chains (the workers
+    share them as they come free); each chain runs from its loosest level to its tightest (small steps, each
+    point warm-started from the previous) and starts from the weighted-sum optimum nearest to its first level
+    among those meeting it. (Running from the tightest level, started at the weighted optimum meeting
     every level, left more points infeasible after the iteration limit: on the flagship 10 of 12 against 4
     of 12.) The bounded term's weight is 0; with ``goal`` (:func:`goal_epsilon`, bounding every point too) the
     other traded terms weigh 1, as at the centre of the simplex's opposite edge, else the problem's weights.
@@ -604,7 +661,9 @@ def epsilon_chains(
     traded = ("f_rrd", "f_stress", "f_removal") if goal else OBJECTIVES
     terms = np.array([[r[t] / TERM_RESOLUTION[t] for t in traded] for r, _ in ok])
     ok = [ok[i] for i in np.flatnonzero(nondominated(np.round(terms)))]
-    per_term = max(n_chains // 2, 1)
+    # n_chains chains per term: the stress chains (submitted first) take more iterations than the removal ones
+    # (flagship: 107 against 37), and with one chain per term one worker waited for the other half the stage
+    per_term = max(n_chains, 1)
     base = lp.problem.optimize.weights.model_dump()
     if goal:
         base.update({t: 1.0 for t in traded})

@@ -709,8 +709,10 @@ def cmd_pareto(a: argparse.Namespace) -> Path:
     if "bar" in state:
         state["bar"].close()
     s = run.summary
+    skipped = f" ({s['skipped']} skipped)" if s.get("skipped") else ""
     print(
-        f"  {s['points']} points, {s['verified']} verified, {s['nondominated']} non-dominated "
+        f"  {s['points']} points{skipped}, "
+        f"{s['verified']} verified, {s['nondominated']} non-dominated "
         f"({s['nondominated_removal_only']} removal-only), hypervolume {s['hypervolume']:.4g}, {s['wall_time_s']:.0f} s"
     )
     print(

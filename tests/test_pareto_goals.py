@@ -110,3 +110,29 @@ def test_small_goal_constrained_front(tmp_path):
     assert (t.f_rrd[ok] <= goal["f_rrd"] + 1e-4).all() and (t.f_conicity[ok] <= CONICITY_EPSILON + 1e-6).all()
     if s["knee"] is not None and s["nondominated_goals_met"]:
         assert bool(t.set_index("id").goals_met[s["knee"]]) and s["knee_among"] in ("usable", "goals_met")
+
+
+def test_an_epsilon_chain_skips_the_levels_tighter_than_an_unreached_one(monkeypatch):
+    # levels run loosest first: once one ends infeasible, the tighter ones (same warm start, smaller feasible
+    # set) are recorded as skipped; a weighted chain solves every point whatever its neighbours did
+    import rpo.problem.pareto as pareto
+    from rpo.optimize.pareto import SweepPoint
+
+    solved = []
+
+    def point(lp, nlp, pt, worn, warm):
+        solved.append(pt.id)
+        status = "infeasible (Maximum_Iterations_Exceeded, violation 3)" if pt.id.endswith("1") else "Solved"
+        return {"id": pt.id, "status": status}, None, None
+
+    monkeypatch.setattr(pareto, "_nlp_of", lambda path: (None, None))
+    monkeypatch.setattr(pareto, "_chain_point", point)
+    eps = [SweepPoint(f"estr0{k}", {}, {"f_stress": 1.0 - 0.1 * k}, "epsilon") for k in range(4)]
+    out = pareto.run_chain("unused.yaml", eps, None, tick=None)
+    assert solved == ["estr00", "estr01"]
+    assert [r["status"].split()[0] for r, _, _ in out] == ["Solved", "infeasible", "skipped", "skipped"]
+    assert "estr01" in out[2][0]["status"] and np.isnan(out[2][0]["f_rrd"])
+    solved.clear()
+    weighted = [SweepPoint(f"w0{k}", {}, {}, "weighted") for k in range(3)]
+    pareto.run_chain("unused.yaml", weighted, None, tick=None)
+    assert solved == ["w00", "w01", "w02"]

@@ -123,6 +123,8 @@ TERM_RESOLUTION = {"f_rrd": 1e-3, "f_conicity": 1e-5, "f_stress": 1e-3, "f_remov
 #: the stress goal of a usable design: largest BEM p_max (both cell sizes) this far below the worn rail's [%]
 STRESS_GOAL_PCT = 10.0
 
+#: status of an ε level not solved because a looser level of its chain ended infeasible (:func:`run_chain`)
+SKIPPED = "skipped"
 #: how often the parent looks for finished points while the workers run [s]
 PROGRESS_POLL_S = 0.5
 
@@ -340,12 +342,25 @@ def run_chain(
     weighted-sum optimum nearest to an ε chain's first level); ``tick.put(1)`` after every point (progress; in a
     local worker process, the queue its initializer was given).
     Returns ``(row, profiles, warm start)`` per point (``None`` where the point failed).
+
+    An ε chain bounds one term ever tighter (:func:`epsilon_chains`): once a level ends infeasible, the tighter
+    ones would start from the same warm start (a failed point leaves it) towards a subset of the set it did
+    not reach, so they are recorded as skipped, not solved (on the flagship such levels took 20-27 s each and
+    ended infeasible too).
     """
     lp, nlp = _nlp_of(path)
     tick = tick if tick is not None else _WORKER.get("tick")
     out = []
+    unreached = None  # the first ε level of this chain that ended infeasible
     for point in chain:
-        out.append(_chain_point(lp, nlp, point, worn, warm))
+        if unreached is not None and point.kind == "epsilon":
+            row = _row(point, None, None)
+            row["status"] = f"{SKIPPED} (tighter than {unreached}, which ended infeasible from the same start)"
+            out.append((row, None, None))
+        else:
+            out.append(_chain_point(lp, nlp, point, worn, warm))
+            if point.kind == "epsilon" and out[-1][0]["status"].startswith("infeasible"):
+                unreached = point.id
         if out[-1][2] is not None:  # a failed point leaves the next one the previous warm start
             warm = out[-1][2]
         if tick is not None:
@@ -577,11 +592,13 @@ def _summarise(
     usable = meets & table.p_max_goal_met.astype("boolean").fillna(False).to_numpy(bool)
     table["usable"] = usable
     knee, knee_among = choose_knee(front, usable, meets)
+    skipped = table.status.astype(str).str.startswith(SKIPPED).to_numpy(bool)
     summary = {
         "problem": lp.problem.name,
         "points": int(len(table)),
         "verified": int(np.isfinite(table.verified_rrd_error_pct.to_numpy(float)).sum()),
-        "failed": int((~np.isfinite(table.f_rrd.to_numpy(float))).sum()),
+        "failed": int((~np.isfinite(table.f_rrd.to_numpy(float)) & ~skipped).sum()),
+        "skipped": int(skipped.sum()),
         "nondominated": int(nd.sum()),
         "nondominated_removal_only": int((nd & (table.min_removal_mm.to_numpy(float) >= -0.01)).sum()),
         "goals_met": int(meets.sum()),

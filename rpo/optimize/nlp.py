@@ -859,30 +859,26 @@ class DesignNLP:
     def _cut_rows(self, o, y, shift, max_removal: float) -> list[ca.MX]:
         """Removal beyond the band within its limit: no cleared wheel dips deeper than ``max_removal`` into the stock.
 
-        Beyond the band the splice follows the lowest wheel surface of the poses it keeps clear (the design
-        range and ``RESERVE`` beyond it, :func:`rpo.design.splice.cleared_range`) lowered by the clearance ``c``
-        (ramped in from 0 at the band end); its rope, smooth join and rounding only cut more. So the new rail
-        lies under every such wheel lowered by ``c``, and the goal ``grinding.max_removal`` (the depth along the
-        new surface's normal, ``normal_removal``) is broken if one of them passes below a point ``Q_j = P_j - M
-        n_j`` (a stock point ``P_j`` moved ``M = max_removal`` inward along the stock's normal): the disk of
-        radius ``M`` around ``Q_j`` lies in the stock where its convex radius is ``>= M`` (worn CN60: >= 12 mm),
-        and so does every disk of radius ``M`` below it, so the new rail there is more than ``M`` deep along any
-        direction. A necessary condition; the vertical depth is not (7.6 mm vertically on the flagship's gauge
-        face for 2.8 mm normal). Rows ``(gap_kj - c_j) / n_kj`` in 0.01 mm: ``cs.gap`` of pose ``k`` at
-        ``Q_j``, the design translated as the splice does (the least-removal ``shift``, then ``BLEND`` under the
-        stock), divided by ``n_kj``, the norm of its gradient in the rail point at the start design (the normal distance
-        to the lowered wheel to first order; a positive constant per row, so each row's zero set is exact, and
-        no third derivative of the wheel enters the rows' Hessian: half its time before). ``c_j = c S(d_j /
-        L)``: ``S`` the splice's cubic smoothstep, ``d_j`` the distance of ``P_j`` beyond the traced band's end,
-        ``L`` the shortest ramp of ``TRANSITIONS`` (continuous as the band end moves; where the splice chose a
-        longer ramp, the rows ask up to ``c`` more within it). ``M`` is taken :data:`CUT_MARGIN` inside the
-        limit. The gauge face is cut for the flange-side poses (``σ y_w >= 0``), the field shoulder for the
-        others: the stock points gauge-ward of the start band's middle count the flange-side poses, the others
-        the field-side ones; each point the pose closest to it at the start (the edge pose interpolated on the
-        grid as in :meth:`_gauge_rows`) and the poses ``pose_step`` either side of it.
+        Beyond the band the splice follows the lowest wheel surface of the poses it keeps clear (the design range and
+        ``RESERVE`` beyond it, :func:`rpo.design.splice.cleared_range`) lowered by the clearance ``c`` (ramped in from 0
+        at the band end); its rope, smooth join and rounding only cut more. So the new rail lies under every such wheel
+        lowered by ``c``, and the goal ``grinding.max_removal`` (the depth along the new surface's normal,
+        ``normal_removal``) is broken if one of them passes below a point ``Q_j = P_j - M n_j`` (a stock point ``P_j``
+        moved ``M = max_removal`` inward along the stock's normal): the disk of radius ``M`` around ``Q_j`` lies in the
+        stock where its convex radius is ``>= M`` (worn CN60: >= 12 mm), and so does every disk of radius ``M`` below
+        it, so the new rail there is more than ``M`` deep along any direction. A necessary condition; the vertical depth
+        is not (7.6 mm vertically on the flagship's gauge face for 2.8 mm normal). Rows ``(gap_kj - c_j) / |∇gap_kj|``
+        in 0.01 mm: ``cs.gap`` of pose ``k`` at ``Q_j``, the design translated as the splice does (the least-removal
+        ``shift``, then ``BLEND`` under the stock), divided by its gradient in the rail point (the normal distance to
+        the lowered wheel to first order, sign exact). ``c_j = c S(d_j / L)``: ``S`` the splice's cubic smoothstep,
+        ``d_j`` the distance of ``P_j`` beyond the traced band's end, ``L`` the shortest ramp of ``TRANSITIONS``
+        (continuous as the band end moves; where the splice chose a longer ramp, the rows ask up to ``c`` more within
+        it). ``M`` is taken :data:`CUT_MARGIN` inside the limit. The gauge face is cut for the flange-side poses (``σ
+        y_w >= 0``), the field shoulder for the others: the stock points gauge-ward of the start band's middle count the
+        flange-side poses, the others the field-side ones; each point the pose closest to it at the start (the edge pose
+        interpolated on the grid as in :meth:`_gauge_rows`) and the poses ``pose_step`` either side of it.
         """
         s = self.settings
-        cs = contact_state(self.dae, self.geometry)
         stride = max(int(round(s.pose_step / s.step)), 1)
         lo, hi = cleared_range((-self.y_end, self.y_end))
         start = self._start
@@ -934,16 +930,7 @@ class DesignNLP:
                 grid = np.array(poses)[np.minimum(pi, len(k_in) - 1)]
                 kk = np.concatenate([grid, np.full(edge_pick.sum(), outer or 0, dtype=int)])
                 jj = np.concatenate([pj, pj[edge_pick]])
-                # the gradient norm at the start design, a constant per row (the wheel's slope over the point)
-                norm = distance.map(kk.size)(
-                    qu[jj][None, :],
-                    qz[jj][None, :],
-                    y[kk][None, :],
-                    np.interp(y[kk], start.y_w, start.roll)[None, :],
-                    np.interp(y[kk], start.y_w, start.z_w)[None, :],
-                    ca.repmat(ca.DM(start.p_plus), 1, kk.size),
-                )[1]
-                gap = cs.gap[side].map(kk.size)(
+                gap, norm = distance.map(kk.size)(
                     ca.DM(qu[jj]).T,
                     ca.DM(qz[jj]).T,
                     ca.DM(y[kk]).T,

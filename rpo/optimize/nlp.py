@@ -573,19 +573,19 @@ class DesignNLP:
             # the conformal-patch rows enter by their exact Jacobian but not in the Hessian: their second
             # derivatives (Newton solves over thousands of gap samples) took 15 s to build on the tread problem
             curved = [i for i, name in enumerate(self.row_blocks) if name != "conformal_patch"]
-            g_curved = ca.vertcat(*[v[0] for name, v in cons.items() if name != "conformal_patch"])
+            kept = [(name, v[0]) for name, v in cons.items() if name != "conformal_patch"]
             pw = ca.vertcat(weights, eps)
             if settings.method == "shooting":
                 # f_conformity (thousands of pose-point gaps) by its Gauss-Newton form: out of f and its ε row
                 ic = TERMS.index("f_conformity")
                 rest = ca.vertcat(*[0 if n == "f_conformity" else terms[n] / SCALES[n] for n in TERMS])
-                kept = [(name, v[0]) for name, v in cons.items() if name != "conformal_patch"]
                 g_rest = ca.vertcat(*[rest - eps if name == "epsilon" else v for name, v in kept])
-                eps_row = self.row_blocks.index("epsilon") + ic
+                conformity = (self._conformity_residuals, weights[ic], self.row_blocks.index("epsilon") + ic)
                 opts["hess_lag"] = self._hessian(
-                    x_all, pw, ca.dot(weights, rest), g_rest, curved, g.numel(), (weights[ic], eps_row)
+                    x_all, pw, ca.dot(weights, rest), g_rest, curved, g.numel(), conformity
                 )
             else:
+                g_curved = ca.vertcat(*[v for _, v in kept])
                 opts["hess_lag"] = self._reduced_hessian(x_all, pw, f, g_curved, curved, g.numel(), eq)
         self.solver = ca.nlpsol("design_nlp", "ipopt", nlp, opts)
         # a neighbour's optimum as the start: Ipopt takes its multipliers too and does not push x into the
@@ -608,7 +608,14 @@ class DesignNLP:
         return bool(np.all(np.isfinite(g)) and np.all(g >= self.lbg - 1e-6) and np.all(g <= self.ubg + 1e-6))
 
     def _hessian(
-        self, x: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX, curved: list[int], ng: int, conformity: tuple[ca.MX, int]
+        self,
+        x: ca.MX,
+        p: ca.MX,
+        f: ca.MX,
+        g: ca.MX,
+        curved: list[int],
+        ng: int,
+        conformity: tuple[ca.MX, ca.MX, int],
     ) -> ca.Function:
         """Generalised Gauss-Newton Hessian of the Lagrangian, damped: ``σ (∇²f + d I) + Σ λ_i ∇²g_i + c 2 JᵣᵀJᵣ``.
 
@@ -619,17 +626,17 @@ class DesignNLP:
         them (``d`` = :data:`HESSIAN_DAMPING`); it changes the steps, not the KKT point. ``g`` holds the rows
         ``curved`` of the ``ng`` constraints; the others enter Ipopt by their Jacobian alone.
 
-        ``f`` and ``g`` leave out ``f_conformity = |r|²`` (:attr:`_conformity_residuals`): it enters by its
-        Gauss-Newton form ``2 JᵣᵀJᵣ`` (``Jᵣ`` the residuals' Jacobian, exact where ``r = 0``, i.e. wherever the
-        clearance holds) with the coefficient ``c = σ w + λ_ε`` (``conformity``: its weight in ``p`` and the row of
-        its ε bound). Its exact second derivatives, forward-over-reverse sweeps through every pose-point gap, took
-        half of the Hessian's time (0.19 of 0.38 s on the flagship; 2 JᵣᵀJᵣ: forward sweeps only, docs §7).
+        ``f`` and ``g`` leave out ``f_conformity = |r|²``: it enters by its Gauss-Newton form ``2 JᵣᵀJᵣ`` (``Jᵣ``
+        the residuals' Jacobian, exact where ``r = 0``, i.e. wherever the clearance holds) with the coefficient
+        ``c = σ w + λ_ε`` (``conformity``: the residuals ``r``, its weight in ``p`` and the row of its ε bound).
+        Its exact second derivatives, forward-over-reverse sweeps through every pose-point gap, took half of the
+        Hessian's time (0.19 of 0.38 s on the flagship; 2 JᵣᵀJᵣ: forward sweeps only, docs §7).
         """
         sigma = ca.MX.sym("lam_f")
         lam = ca.MX.sym("lam_g", ng)
         lag = sigma * f + ca.dot(lam[curved], g)
-        weight, eps_row = conformity
-        jr = ca.jacobian(self._conformity_residuals, x)
+        residuals, weight, eps_row = conformity
+        jr = ca.jacobian(residuals, x)
         gn = 2.0 * (sigma * weight + lam[eps_row]) / SCALES["f_conformity"] * ca.mtimes(jr.T, jr)
         h = ca.hessian(lag, x)[0] + gn + sigma * HESSIAN_DAMPING * ca.MX.eye(x.numel())
         return ca.Function(

@@ -123,7 +123,9 @@ TERM_RESOLUTION = {"f_rrd": 1e-3, "f_conicity": 1e-5, "f_stress": 1e-3, "f_remov
 #: the stress goal of a usable design: largest BEM p_max (both cell sizes) this far below the worn rail's [%]
 STRESS_GOAL_PCT = 10.0
 
-#: status of an ε level not solved because a looser level of its chain ended infeasible (:func:`run_chain`)
+#: status (prefix) of a point whose NLP ended infeasible, and of an ε level not solved because a looser level of
+#: its chain did (:func:`run_chain`)
+INFEASIBLE = "infeasible"
 SKIPPED = "skipped"
 #: how often the parent looks for finished points while the workers run [s]
 PROGRESS_POLL_S = 0.5
@@ -359,7 +361,7 @@ def run_chain(
             out.append((row, None, None))
         else:
             out.append(_chain_point(lp, nlp, point, worn, warm))
-            if point.kind == "epsilon" and out[-1][0]["status"].startswith("infeasible"):
+            if point.kind == "epsilon" and out[-1][0]["status"].startswith(INFEASIBLE):
                 unreached = point.id
         if out[-1][2] is not None:  # a failed point leaves the next one the previous warm start
             warm = out[-1][2]
@@ -376,7 +378,7 @@ def _chain_point(
         res = nlp.solve(point.weights, point.epsilon, warm=warm, trust_region=warm is None)
         if res.max_violation > 1e-4:
             row = _row(point, res, None)
-            row["status"] = f"infeasible ({res.status}, violation {res.max_violation:.2g})"
+            row["status"] = f"{INFEASIBLE} ({res.status}, violation {res.max_violation:.2g})"
             return row, None, None
         t0 = time.perf_counter()
         ver = verify_optimum(lp, res, worn)

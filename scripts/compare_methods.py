@@ -26,12 +26,14 @@ from rpo.problem.optimize import problem_nlp, settings_of
 def collocation_objective(col: DesignNLP, w: np.ndarray, p: np.ndarray) -> float:
     """Collocation's objective at the design ``w`` with its node states solving the transcription (Newton)."""
     rows = [i for i, b in enumerate(col.row_blocks) if b == "transcription"]
-    nodes = ca.MX.sym("nodes", col.lbx.size - col.n_w)
+    nodes = ca.MX.sym("nodes", col.n_nodes)
     wq = ca.MX.sym("w", col.n_w)
-    residual = ca.Function("transcription", [nodes, wq], [col.g_f(ca.vertcat(wq, nodes), p)[rows]])
-    root = ca.rootfinder("nodes", "newton", residual, {"abstol": 1e-10, "max_iter": 50})
     x = col.point(w)
-    x[col.n_w :] = np.array(root(x[col.n_w :], w)).ravel()
+    at = slice(col.n_w, col.n_w + col.n_nodes)
+    tau = x[at.stop :]  # f_rrd's epigraph: no part of the transcription
+    residual = ca.Function("transcription", [nodes, wq], [col.g_f(ca.vertcat(wq, nodes, tau), p)[rows]])
+    root = ca.rootfinder("nodes", "newton", residual, {"abstol": 1e-10, "max_iter": 50})
+    x[at] = np.array(root(x[at], w)).ravel()
     return float(col.fg_f(x, p)[0])
 
 
@@ -79,7 +81,7 @@ def main() -> None:
     ws, wc = res["shooting"].w, res["collocation"].w
     scale = sho.variables.scale
     rec["difference"] = {n: float((wc[i] - ws[i]) * scale[i]) for i, n in enumerate(sho.variables.names)}
-    rec["collocation_optimum_by_idas"] = float(sho.fg_f(wc, p)[0])
+    rec["collocation_optimum_by_idas"] = float(sho.fg_f(sho.point(wc), p)[0])
     rec["shooting_optimum_by_collocation"] = collocation_objective(col, ws, p)
     if a.cross:
         rec["collocation_from_shooting"] = summary(col.solve(start=ws), col)

@@ -87,7 +87,7 @@ def test_collocation_optimum_is_an_optimum_of_the_shooting_nlp(tmp_path):
     w = np.array([r.values[n] for n in sho.variables.names]) / sho.variables.scale
     own, by_idas, start = (
         objective(r.terms),
-        objective(sho.evaluate_terms(w)),
+        objective(sho.evaluate_terms(sho.point(w))),
         objective(sho.evaluate_terms(sho.x_start())),
     )
     # the same design evaluated through IDAS: the trapezoidal rule on 0.25 mm nodes is second order
@@ -124,7 +124,7 @@ def test_collocation_reaches_the_shooting_optimum_of_the_full_nlp():
     # exact reduced Hessian: 52 iterations measured (the damped one crept at 3.5 % per iteration past 300)
     assert r.status == "Solve_Succeeded"
     own = float(col.fg_f(r.x_full, p)[0])
-    by_idas = float(sho.fg_f(r.w, p)[0])
+    by_idas = float(sho.fg_f(sho.point(r.w), p)[0])
     # the trapezoidal rule's error in the objective: measured 0.09 % at 0.25 mm, 5.6-6.2x less per halving of
     # the nodes; 0.3 % would be a wrong transcription, not the rule
     assert abs(own - by_idas) < 3e-3 * by_idas
@@ -133,8 +133,10 @@ def test_collocation_reaches_the_shooting_optimum_of_the_full_nlp():
     # (scaled) measured at most 5.2e-4 (0 at shooting's own optimum, 7.4e-7 below in objective and within 0.011 mm;
     # 0.11 at the screened start, docs/optimization.md); 2e-3 leaves room for another machine's rounding, while a
     # point away from a shooting optimum shows the start's order of magnitude (the bound is 1/10 of the start's)
+    # (f_rrd's epigraph held at the optimum's: the band variables do not move ΔR*)
     x = ca.MX.sym("w", sho.n_w)
-    gradient = ca.Function("shooting_gradient", [x], [ca.gradient(sho.fg_f(x, p)[0], x)])
+    tau = ca.DM(sho.point(r.w)[sho.n_w :])
+    gradient = ca.Function("shooting_gradient", [x], [ca.gradient(sho.fg_f(ca.vertcat(x, tau), p)[0], x)])
     names = sho.variables.names
     free = [names.index(n) for n in FREE_BAND]
     at_optimum = np.abs(np.array(gradient(r.w)).ravel()[free])

@@ -64,6 +64,7 @@ from rpo.optimize.objectives import (
     conicity_window_term,
     harmonic_conicity,
     rrd_error_term,
+    rrd_error_weights,
 )
 from rpo.optimize.transcription import (
     Method,
@@ -102,6 +103,9 @@ CUT_POINT_STEP = 0.25
 #: (the deepest point between two: 2-3 µm on the flagship), the KS aggregate lets a row be 1 µm over, and the
 #: written design is the load-compensated one (at an NLP limit of exactly 2.82 mm its splice cut 2.822)
 CUT_MARGIN = 0.005
+#: unit of f_rrd's epigraph variables τ_i, bounds on |ΔR* - ΔR_req| at the design-range nodes [mm] (order 1 where
+#: the requirement is traded: the flagship's ε bound on f_rrd, 0.14 % of Eq. 13, is ~0.003 mm on average)
+RRD_TAU_UNIT = 0.01
 #: damping added to the objective's Gauss-Newton Hessian (scaled variables, objective of order 0.1) [-]
 HESSIAN_DAMPING = 1e-2
 #: seed of the scrambled Sobol sequence of the screening stage (:meth:`DesignNLP.screen`): runs are repeatable
@@ -523,7 +527,12 @@ class DesignNLP:
             eq = st.equalities
             lbx_extra, ubx_extra, x0_extra = st.extra_lower, st.extra_upper, st.extra_start
         self.n_w = dv.size
-        terms, cons = self._terms_and_constraints(outs, w, load, p_ref, max_removal, conicity_window)
+        #: collocation's node states after the design variables (none for shooting), then f_rrd's epigraph
+        self.n_nodes = x_all.numel() - dv.size
+        y = self.y_full
+        tau = ca.MX.sym("tau_rrd", int(np.count_nonzero(np.abs(y) <= self.y_end + 1e-9)))
+        x_all = ca.vertcat(x_all, tau)
+        terms, cons = self._terms_and_constraints(outs, w, tau, load, p_ref, max_removal, conicity_window)
         weights = ca.MX.sym("weights", len(TERMS))
         eps = ca.MX.sym("eps", len(TERMS))
         scaled = ca.vertcat(*[terms[n] / SCALES[n] for n in TERMS])
@@ -538,10 +547,14 @@ class DesignNLP:
         ubg = np.concatenate([np.broadcast_to(np.asarray(v[2], float), (v[0].numel(),)) for v in cons.values()])
         self.lbg, self.ubg = lbg, ubg
         lbw, ubw = dv.bounds()
-        self.lbx = np.concatenate([lbw, lbx_extra])
-        self.ubx = np.concatenate([ubw, ubx_extra])
+        self.lbx = np.concatenate([lbw, lbx_extra, np.zeros(tau.numel())])
+        self.ubx = np.concatenate([ubw, ubx_extra, np.full(tau.numel(), np.inf)])
         self.x_extra_start = x0_extra
         self.terms_f = ca.Function("objective_terms", [x_all], [scaled])
+        #: Eq. 13 of ΔR* itself (smooth |·|), the reported f_rrd (the NLP's epigraph sum only bounds it)
+        self.rrd_error_f = ca.Function("rrd_error", [x_all], [self._rrd_error])
+        #: the tightest epigraph of the design variables (τ_i = |ΔR*_i - ΔR_req,i| / RRD_TAU_UNIT)
+        self._tau_f = ca.Function("rrd_epigraph_of", [w], [ca.fabs(self._rrd_deviation) / RRD_TAU_UNIT])
         # objective and constraints in one Function (one trace, no derivatives) for the screening
         self.fg_f = ca.Function("objective_constraints", [x_all, ca.vertcat(weights, eps)], [f, g])
         self.g_f = ca.Function("constraints", [x_all, ca.vertcat(weights, eps)], [g])
@@ -554,7 +567,9 @@ class DesignNLP:
             "ipopt.tol": settings.ipopt_tol,
             # the objective is evaluated through IDAS at idas_tol (1e-6 by default): below a scaled NLP error of
             # 1e-3 the iterations only creep (measured on the flagship, objective changes < 1 %)
-            "ipopt.acceptable_tol": 1e-3,
+            "ipopt.acceptable_tol": 1e-2,
+            "ipopt.acceptable_obj_change_tol": 1e-4,
+            "ipopt.acceptable_constr_viol_tol": 1e-4,
             "ipopt.acceptable_iter": settings.acceptable_iter,
             "ipopt.max_iter": settings.max_iter,
             "ipopt.print_level": settings.print_level,
@@ -663,9 +678,10 @@ class DesignNLP:
         sigma = ca.MX.sym("lam_f")
         lam = ca.MX.sym("lam_g", ng)
         lag = sigma * f + ca.dot(lam[curved], g)
-        n_w = self.n_w
+        n_w, n_x = self.n_w, self.n_w + self.n_nodes
         a = ca.jacobian(eq, x)
-        t = ca.vertcat(ca.MX.eye(n_w), -ca.solve(a[:, n_w:], a[:, :n_w], "csparse"))
+        # f_rrd's epigraph variables (after the node states) enter f and g linearly: no curvature, T leaves them
+        t = ca.vertcat(ca.MX.eye(n_w), -ca.solve(a[:, n_w:n_x], a[:, :n_w], "csparse"), ca.MX(x.numel() - n_x, n_w))
         h = ca.mtimes(t.T, ca.jtimes(ca.gradient(lag, x), x, t))
         h = 0.5 * (h + h.T)
         full = ca.diagcat(h, ca.MX(x.numel() - n_w, x.numel() - n_w))
@@ -737,19 +753,25 @@ class DesignNLP:
         """The grid of the full rows [mm]."""
         return np.concatenate([-self.t_grid[::-1], [0.0], self.t_grid])
 
-    def _terms_and_constraints(self, o, w, load, p_ref, max_removal, window):
+    def _terms_and_constraints(self, o, w, tau, load, p_ref, max_removal, window):
         dv, y = self.variables, self.y_full
         inside = np.abs(y) <= self.y_end + 1e-9
         ins = np.flatnonzero(inside).tolist()
         lay = self.dae.layout
-        p_rrd = o["p_plus"][lay.groups["rrd"]]
+        # the ΔR* parameters of the DAE (the rrd group of both branches' p) are explicit in w
+        p_rrd = dv.rrd_params(w)
         ys, ps = ca.SX.sym("y"), ca.SX.sym("p", lay.groups["rrd"].stop - lay.groups["rrd"].start)
         rrd_fun = ca.Function("rrd_target", [ys, ps], [dv.rrd.expression(ys, ps)])
         dr = rrd_fun.map(len(ins))(ca.DM(y[ins]).T, ca.repmat(p_rrd, 1, len(ins)))
-        terms = {"f_rrd": rrd_error_term(dr, self.required.evaluate(y[ins]), y[ins])}
+        required = self.required.evaluate(y[ins])
+        # f_rrd by its epigraph (rpo.optimize.objectives.rrd_error_weights): |ΔR* - ΔR_req| <= τ RRD_TAU_UNIT
+        self._rrd_deviation = (dr - ca.DM(required).T).T
+        self._rrd_error = rrd_error_term(dr, required, y[ins])
+        terms = {"f_rrd": RRD_TAU_UNIT * ca.dot(ca.DM(rrd_error_weights(required, y[ins])), tau)}
+        dev = self._rrd_deviation / RRD_TAU_UNIT
+        cons: dict[str, tuple[ca.MX, float, float]] = {"rrd_epigraph": (ca.vertcat(tau - dev, tau + dev), 0.0, np.inf)}
         lam = harmonic_conicity(rrd_fun, p_rrd, np.asarray(self.settings.amplitudes))
         terms["f_conicity"] = conicity_window_term(lam, window)
-        cons: dict[str, tuple[ca.MX, float, float]] = {}
         # stress rows: Hertz p0 at the load (p0 ∝ Q^(1/3): the unit-load rows times Q^(1/3))
         rows = ca.vertcat(o["p_hertz_left"][:, ins].T, o["p_hertz_right"][:, ins].T) * load ** (1 / 3) / p_ref
         self._stress_rows = rows
@@ -1112,22 +1134,27 @@ class DesignNLP:
         return np.array([float(weights.get(n, 0.0)) for n in TERMS])
 
     def x_start(self) -> np.ndarray:
-        """Full start vector (variables, transcription states, epigraph)."""
-        x = np.concatenate([self.variables.start(), self.x_extra_start])
-        return x
+        """Full start vector (variables, transcription states, f_rrd's epigraph)."""
+        w = self.variables.start()
+        return np.concatenate([w, self.x_extra_start, self._tau(w)])
+
+    def _tau(self, w: np.ndarray) -> np.ndarray:
+        """The epigraph variables of f_rrd at the design ``w``: ``|ΔR* - ΔR_req|`` [RRD_TAU_UNIT]."""
+        return np.array(self._tau_f(w)).ravel()
 
     def point(self, w: np.ndarray) -> np.ndarray:
-        """Full NLP vector at the scaled design variables ``w``: collocation's node states from the IDAS trace."""
+        """Full NLP vector at the scaled design variables ``w``: collocation's node states from the IDAS trace,
+        f_rrd's epigraph at ``|ΔR* - ΔR_req|``."""
         w = np.asarray(w, dtype=float).ravel()[: self.n_w]
-        if self._nodes_f is None:
-            return w.copy()
-        return np.concatenate([w, np.array(self._nodes_f(w)).ravel()])
+        nodes = np.zeros(0) if self._nodes_f is None else np.array(self._nodes_f(w)).ravel()
+        return np.concatenate([w, nodes, self._tau(w)])
 
     def evaluate_terms(self, x: np.ndarray) -> dict[str, float]:
-        """Unscaled objective terms at a full NLP vector ``x``."""
+        """Unscaled objective terms at a full NLP vector ``x`` (f_rrd: Eq. 13 of ΔR*, not its epigraph sum)."""
         v = np.array(self.terms_f(x)).ravel()
         out = {n: float(v[i] * SCALES[n]) for i, n in enumerate(TERMS)}
         out["f_stress"] = float(np.max(np.array(self.stress_f(x)).ravel()))
+        out["f_rrd"] = float(self.rrd_error_f(x))
         return out
 
     def screen(self, p: np.ndarray, n: int) -> tuple[np.ndarray, dict]:

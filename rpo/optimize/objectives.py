@@ -6,7 +6,8 @@ Each term has a unit and a scale; the NLP minimises ``Σ_i w_i f_i / s_i``.
 term           definition                                                          unit          scale s_i
 =============  ==================================================================  ============  =========
 ``f_rrd``      Eq. 13 error of ΔR* against the problem's required RRD over the      %             1 %
-               design range, ``100 ∫|ΔR* - ΔR_req| / ∫|ΔR_req|`` (smooth |·|)
+               design range, ``100 ∫|ΔR* - ΔR_req| / ∫|ΔR_req|`` (in the NLP by its
+               epigraph, :func:`rrd_error_weights`; reported with a smooth |·|)
 ``f_conicity`` mean over amplitudes 1-3 mm of the distance of the harmonic-         -             0.01
                linearisation conicity of ΔR* from the goal window
 ``f_stress``   largest Hertz peak pressure over the design range and both rails,    -             1
@@ -28,7 +29,15 @@ import numpy as np
 
 from rpo.optimize.contact_state import smooth_pos
 
-__all__ = ["TERMS", "SCALES", "UNITS", "rrd_error_term", "harmonic_conicity", "conicity_window_term", "trapezoid"]
+__all__ = [
+    "TERMS",
+    "SCALES",
+    "UNITS",
+    "rrd_error_weights",
+    "rrd_error_term",
+    "harmonic_conicity",
+    "conicity_window_term",
+]
 
 TERMS = ("f_rrd", "f_conicity", "f_stress", "f_removal", "f_conformity")
 SCALES = {"f_rrd": 1.0, "f_conicity": 0.01, "f_stress": 1.0, "f_removal": 10.0, "f_conformity": 1.0}
@@ -40,18 +49,26 @@ ABS_EPS = 1e-4
 HARMONIC_POINTS = 48
 
 
-def trapezoid(v: ca.MX, y: np.ndarray) -> ca.MX:
-    """Trapezoidal integral of a row ``v`` over the grid ``y`` (numeric, increasing)."""
+def rrd_error_weights(required: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Weights ``q_i`` of Eq. 13 on the nodes ``y``: ``f_rrd = Σ q_i |ΔR*_i - ΔR_req,i|`` [%/mm].
+
+    The trapezoidal rule of ``100 ∫|ΔR* - ΔR_req| / ∫|ΔR_req|``. In the NLP the error enters by its epigraph
+    (``|ΔR*_i - ΔR_req,i| <= τ_i``, ``f_rrd = Σ q_i τ_i``, exact and linear in ``τ``): a smooth ``|·|`` has a
+    zero gradient where ΔR* meets the requirement, so at such a start (every cold start; the screening keeps
+    ΔR* on the requirement) the linearised ε bound on ``f_rrd`` restrains no step — on the flagship sweep
+    Ipopt's iterates left it by 10 % of Eq. 13 and ended at their start after the iteration limit.
+    """
     h = np.diff(y)
-    return ca.mtimes(0.5 * (v[:, 1:] + v[:, :-1]), ca.DM(h))
+    q = np.zeros(y.size)
+    q[:-1] += 0.5 * h
+    q[1:] += 0.5 * h
+    return 100.0 * q / float(np.trapezoid(np.abs(required), y))
 
 
 def rrd_error_term(delta_r: ca.MX, required: np.ndarray, y: np.ndarray) -> ca.MX:
-    """``100 ∫ sqrt((ΔR* - ΔR_req)² + ε²) - ε / ∫|ΔR_req|`` over ``y`` [%] (row vectors)."""
+    """``Σ q_i (sqrt((ΔR*_i - ΔR_req,i)² + ε²) - ε)`` over ``y`` [%] (row vectors; :func:`rrd_error_weights`)."""
     d = delta_r - ca.DM(required).T
-    num = trapezoid(ca.sqrt(d * d + ABS_EPS**2) - ABS_EPS, y)
-    den = float(np.trapezoid(np.abs(required), y))
-    return 100.0 * num / den
+    return ca.mtimes(ca.sqrt(d * d + ABS_EPS**2) - ABS_EPS, ca.DM(rrd_error_weights(required, y)))
 
 
 def harmonic_conicity(rrd_fun: ca.Function, rrd_params: ca.MX, amplitudes: np.ndarray) -> ca.MX:

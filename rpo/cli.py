@@ -698,10 +698,10 @@ def cmd_pareto(a: argparse.Namespace) -> Path:
     state: dict = {}
 
     def bar(done: int, total: int) -> None:
-        if done == 0:  # a stage of the sweep starts (weighted sum, then ε-constraint)
+        if done == 0:  # the sweep starts: one step per NLP solve and one per verification
             if "bar" in state:
                 state["bar"].close()
-            state["bar"] = ProgressBar("sweep points", total)
+            state["bar"] = ProgressBar("sweep (solve + verify)", total)
             return
         state["bar"](done)
 

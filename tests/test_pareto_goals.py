@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -58,13 +59,14 @@ def test_every_sweep_point_carries_the_goal_bounds(tmp_path):
     assert all(not p.epsilon for p in sweep_points(lp))  # the unconstrained sweep of before
 
     rng = np.random.default_rng(1)
-    warm = WarmStart(np.zeros(3), np.zeros(2), np.zeros(3))
-    results = [({"f_rrd": 0.1, "f_stress": s, "f_removal": r}, None, warm) for s, r in rng.random((6, 2)) + 1]
-    front = [r for r, _, _ in results]
-    results.append(({"f_rrd": np.nan, "f_stress": 9.0, "f_removal": 9.0}, None, None))  # a failed point: ignored
-    # a verified but dominated outlier (more stress and more removal than any other): it must not stretch the
+    # the weighted chains' (row, NLP result): only the result's warm start is read
+    solved = SimpleNamespace(warm_start=WarmStart(np.zeros(3), np.zeros(2), np.zeros(3)))
+    results = [({"f_rrd": 0.1, "f_stress": s, "f_removal": r}, solved) for s, r in rng.random((6, 2)) + 1]
+    front = [r for r, _ in results]
+    results.append(({"f_rrd": np.nan, "f_stress": 9.0, "f_removal": 9.0}, None))  # a failed point: ignored
+    # a feasible but dominated outlier (more stress and more removal than any other): it must not stretch the
     # ε range beyond the weighted points' own front
-    results.append(({"f_rrd": 0.1, "f_stress": 5.0, "f_removal": 50.0}, None, warm))
+    results.append(({"f_rrd": 0.1, "f_stress": 5.0, "f_removal": 50.0}, solved))
     groups, starts = epsilon_chains(lp, results, 2, goal)
     assert len(groups) == len(starts) == 4  # n_chains (2) chains per bounded term
     for name in ("f_stress", "f_removal"):
@@ -120,19 +122,43 @@ def test_an_epsilon_chain_skips_the_levels_tighter_than_an_unreached_one(monkeyp
 
     solved = []
 
-    def point(lp, nlp, pt, worn, warm):
+    def point(nlp, pt, warm):
         solved.append(pt.id)
-        status = "infeasible (Maximum_Iterations_Exceeded, violation 3)" if pt.id.endswith("1") else "Solved"
-        return {"id": pt.id, "status": status}, None, None
+        if pt.id.endswith("1"):
+            return {"id": pt.id, "status": "infeasible (Maximum_Iterations_Exceeded, violation 3)"}, None
+        return {"id": pt.id, "status": "Solved"}, None
 
     monkeypatch.setattr(pareto, "_nlp_of", lambda path: (None, None))
-    monkeypatch.setattr(pareto, "_chain_point", point)
+    monkeypatch.setattr(pareto, "_solve_point", point)
     eps = [SweepPoint(f"estr0{k}", {}, {"f_stress": 1.0 - 0.1 * k}, "epsilon") for k in range(4)]
-    out = pareto.run_chain("unused.yaml", eps, None, tick=None)
+    out = pareto.solve_chain("unused.yaml", eps)
     assert solved == ["estr00", "estr01"]
-    assert [r["status"].split()[0] for r, _, _ in out] == ["Solved", "infeasible", "skipped", "skipped"]
+    assert [r["status"].split()[0] for r, _ in out] == ["Solved", "infeasible", "skipped", "skipped"]
     assert "estr01" in out[2][0]["status"] and np.isnan(out[2][0]["f_rrd"])
     solved.clear()
     weighted = [SweepPoint(f"w0{k}", {}, {}, "weighted") for k in range(3)]
-    pareto.run_chain("unused.yaml", weighted, None, tick=None)
+    pareto.solve_chain("unused.yaml", weighted)
     assert solved == ["w00", "w01", "w02"]
+
+
+def test_an_epsilon_level_its_neighbours_optimum_meets_is_not_solved_again(monkeypatch):
+    # the previous level's optimum (same weights) meets the next, tighter level: its bound is inactive there, so
+    # that optimum is a KKT point of the next NLP too -- recorded as skipped (no duplicate design), not solved;
+    # the first level that it does not meet is solved, warm-started from it
+    import rpo.problem.pareto as pareto
+    from rpo.optimize.pareto import SweepPoint
+
+    solved = []
+
+    def point(nlp, pt, warm):
+        solved.append((pt.id, warm))
+        return {"id": pt.id, "status": "Solved"}, SimpleNamespace(terms={"f_stress": 0.75}, warm_start=pt.id)
+
+    monkeypatch.setattr(pareto, "_nlp_of", lambda path: (None, None))
+    monkeypatch.setattr(pareto, "_solve_point", point)
+    w = {"f_rrd": 1.0, "f_stress": 0.0}
+    eps = [SweepPoint(f"estr0{k}", w, {"f_stress": v}, "epsilon") for k, v in enumerate((0.9, 0.8, 0.75, 0.7))]
+    out = pareto.solve_chain("unused.yaml", eps)
+    assert solved == [("estr00", None), ("estr03", "estr00")]
+    assert [r["status"].split()[0] for r, _ in out] == ["Solved", "skipped", "skipped", "Solved"]
+    assert "estr00 meets this level" in out[1][0]["status"] and out[1][1] is None

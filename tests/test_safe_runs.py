@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import signal
@@ -278,32 +277,52 @@ def test_an_interrupt_a_library_swallows_still_ends_the_run(tmp_path, monkeypatc
     assert list(tmp_path.iterdir()) == []
 
 
-def _ticking_chain(path, group, worn, warm=None, tick=None):
+def _ticking_chain(path, group, warm=None):
     import time
 
-    import rpo.problem.pareto as pareto
+    from rpo.problem.workers import tick
 
-    tick = tick if tick is not None else pareto._WORKER.get("tick")
-    for _ in group:
+    out = []
+    for point in group:
         time.sleep(0.3)
-        tick.put(1)
-    return [({"id": g}, None, None) for g in group]
+        out.append(({"id": point.id, "status": "Solved"}, f"result of {point.id}"))
+        tick(1)
+    return out
+
+
+def _verified(path, point, res, worn):
+    return {"id": point.id, "status": "Solved", "verified": res}, None
+
+
+def _points(*ids):
+    from rpo.optimize.pareto import SweepPoint
+
+    return [SweepPoint(i, {}, {}, "weighted") for i in ids]
 
 
 @pytest.mark.parametrize("workers", [1, 2])
-def test_pareto_progress_is_told_per_point_not_per_chain(monkeypatch, workers):
-    # a long sweep must show progress while its chains run: one call when the stage starts, then one per point
+def test_pareto_progress_is_told_per_step_not_per_chain(monkeypatch, workers):
+    # a long sweep must show progress while its chains run: one call when it starts, then one per NLP solve and
+    # one per verification; the rows come back in the sweep's order whichever worker ended first
     import rpo.problem.pareto as pareto
+    from rpo.problem.workers import InProcess, LocalProcesses
 
-    monkeypatch.setattr(pareto, "run_chain", _ticking_chain)
+    monkeypatch.setattr(pareto, "solve_chain", _ticking_chain)
+    monkeypatch.setattr(pareto, "verify_point", _verified)
     calls = []
-    with pareto._LocalWorkers(workers) if workers > 1 else contextlib.nullcontext() as local:
-        rows = pareto._run_all("unused.yaml", [[1, 2, 3], [4, 5]], None, local, None, lambda n, t: calls.append((n, t)))
-    assert sorted(r["id"] for r, _, _ in rows) == [1, 2, 3, 4, 5]
-    assert calls[0] == (0, 5) and sum(n for n, _ in calls) == 5 and len(calls) == 1 + 5
+
+    def progress(n, t):
+        calls.append((n, t))
+
+    groups = [_points("a", "b", "c"), _points("d", "e")]
+    with LocalProcesses(workers) if workers > 1 else InProcess(progress, 10) as ex:
+        rows, _ = pareto._pipeline(ex, "unused.yaml", groups, lambda r: ([], []), lambda: None, progress, 10)
+    assert [r["id"] for r, _ in rows] == ["a", "b", "c", "d", "e"]
+    assert [r["verified"] for r, _ in rows] == [f"result of {i}" for i in "abcde"]
+    assert calls[0] == (0, 10) and sum(n for n, _ in calls) == 10 and len(calls) == 1 + 10
 
 
-def _slow_chain(path, group, worn, warm=None, tick=None):
+def _slow_chain(path, group, warm=None):
     import time
 
     time.sleep(60)
@@ -316,12 +335,13 @@ def test_pareto_workers_end_at_once_on_an_interrupt(monkeypatch):
     import time
 
     import rpo.problem.pareto as pareto
+    from rpo.problem.workers import LocalProcesses
 
-    monkeypatch.setattr(pareto, "run_chain", _slow_chain)
+    monkeypatch.setattr(pareto, "solve_chain", _slow_chain)
     threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT)).start()
     t0 = time.perf_counter()
-    with pytest.raises(KeyboardInterrupt), pareto._LocalWorkers(2) as local:
-        pareto._run_all("unused.yaml", [[1], [2]], None, local, None, lambda done, total: None)
+    with pytest.raises(KeyboardInterrupt), LocalProcesses(2) as ex:
+        pareto._pipeline(ex, "unused.yaml", [_points("a"), _points("b")], None, lambda: None, lambda *_: None, 2)
     assert time.perf_counter() - t0 < 10.0  # the chains would take 60 s
     import multiprocessing
 

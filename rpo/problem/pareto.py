@@ -15,11 +15,14 @@ f_stress) without the goal constraints) with ``optimize.pareto.divisions``,
 then an ε-constraint sweep on f_stress and on f_removal between the values the
 weighted-sum points reached (``optimize.pareto.epsilon_points`` each), which
 reaches non-convex parts of the front a weighted sum cannot. Neighbouring
-points form chains; each chain runs in one worker (a local process, or a Dask
-worker when ``--scheduler`` is given), which builds its own NLP once and warm
-starts every point from the previous one.
+points form chains; each chain's NLP solves run in one worker (a local process,
+or a Dask worker when ``--scheduler`` is given), which builds its own NLP once
+and warm starts every point from the previous one. The verification of each
+solved point is a task of its own, which any free worker takes (the chains
+first: they are the sweep's critical path), so no worker waits for the longest
+chain while points are left to verify (:func:`_pipeline`).
 
-Every point's optimum is then designed and verified like ``rpo design`` does
+Every point's optimum is designed and verified like ``rpo design`` does
 (forward contact on the spliced rails, RRD error, EN 15302 Klingel conicity),
 plus the Kik-Piotrowski p_max along the sweep and the BEM p_max at the
 position of the largest KP pressure of each rail, at the problem's load.
@@ -29,11 +32,7 @@ tolerances are flagged (``disagrees``).
 
 from __future__ import annotations
 
-import multiprocessing
-import queue
-import signal
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,6 +44,7 @@ from rpo.errors import RpoError, SolveError
 from rpo.optimize.nlp import DesignNLP, NLPResult, WarmStart
 from rpo.optimize.pareto import ParetoSet, SweepPoint, chains, epsilon_points, nondominated, weight_simplex
 from rpo.problem.loader import LoadedProblem, load_problem
+from rpo.problem.workers import DaskCluster, InProcess, LocalProcesses, tick
 
 __all__ = [
     "ParetoRun",
@@ -188,15 +188,22 @@ def sweep_points(lp: LoadedProblem, goal: dict[str, float] | None = None) -> lis
     return pts
 
 
+def _problem_of(path: str) -> LoadedProblem:
+    """The problem at ``path``, loaded once per process."""
+    if _WORKER.get("problem_path") != path:
+        _WORKER.update(problem_path=path, lp=load_problem(path))
+    return _WORKER["lp"]  # type: ignore[return-value]
+
+
 def _nlp_of(path: str) -> tuple[LoadedProblem, DesignNLP]:
-    """The NLP of a problem, built once per worker process."""
-    if _WORKER.get("path") != path:
+    """The problem and its NLP, built once per process."""
+    if _WORKER.get("nlp_path") != path:
         from rpo.problem.optimize import problem_nlp, settings_of
 
-        lp = load_problem(path)
+        lp = _problem_of(path)
         nlp = problem_nlp(lp, settings_of(lp, max_iter=lp.problem.optimize.pareto.max_iter)).nlp
-        _WORKER.update(path=path, lp=lp, nlp=nlp)
-    return _WORKER["lp"], _WORKER["nlp"]  # type: ignore[return-value]
+        _WORKER.update(nlp_path=path, nlp=nlp)
+    return _problem_of(path), _WORKER["nlp"]  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -335,251 +342,253 @@ def _row(point: SweepPoint, res: NLPResult | None, ver: dict | None, error: str 
     return row
 
 
-def run_chain(
-    path: str, chain: list[SweepPoint], worn: PeakPressure, warm: WarmStart | None = None, tick=None
-) -> list[tuple[dict, dict | None, WarmStart | None]]:
-    """Solve and verify the points of one chain in order, each warm-started from the previous one.
+def solve_chain(
+    path: str, chain: list[SweepPoint], warm: WarmStart | None = None
+) -> list[tuple[dict, NLPResult | None]]:
+    """The NLP of every point of one chain in order, each warm-started from the previous feasible optimum.
 
-    ``worn``: the worn rails' peak pressures (:func:`verify_optimum`); ``warm`` starts the first point (e.g. the
-    weighted-sum optimum nearest to an ε chain's first level); ``tick.put(1)`` after every point (progress; in a
-    local worker process, the queue its initializer was given).
-    Returns ``(row, profiles, warm start)`` per point (``None`` where the point failed).
+    ``warm`` starts the first point (e.g. the weighted-sum optimum nearest to an ε chain's first level). Returns
+    ``(row, result)`` per point; ``result`` (to verify, :func:`verify_point`) is ``None`` where the point failed,
+    ended infeasible or was skipped. One :func:`rpo.problem.workers.tick` per point.
 
-    An ε chain bounds one term ever tighter (:func:`epsilon_chains`): once a level ends infeasible, the tighter
-    ones would start from the same warm start (a failed point leaves it) towards a subset of the set it did
-    not reach, so they are recorded as skipped, not solved (on the flagship such levels took 20-27 s each and
-    ended infeasible too).
+    An ε chain bounds one term ever tighter with the same weights (:func:`epsilon_chains`), so two kinds of
+    level are recorded as skipped, not solved: those tighter than a level that ended infeasible (they would
+    start from the same warm start, a failed point leaves it, towards a subset of the set it did not reach; on
+    the flagship such levels took 20-27 s each and ended infeasible too), and a level that the previous level's
+    optimum already meets (its bound is inactive there, so that optimum is a KKT point of this NLP too; on the
+    flagship Ipopt spent 20 iterations from it and came back to it, a duplicate design).
     """
-    lp, nlp = _nlp_of(path)
-    tick = tick if tick is not None else _WORKER.get("tick")
-    out = []
+    _, nlp = _nlp_of(path)
+    out: list[tuple[dict, NLPResult | None]] = []
     unreached = None  # the first ε level of this chain that ended infeasible
+    previous: tuple[SweepPoint, NLPResult] | None = None  # the last solved ε level of this chain
     for point in chain:
-        if unreached is not None and point.kind == "epsilon":
+        why = ""
+        if point.kind == "epsilon" and unreached is not None:
+            why = f"tighter than {unreached}, which ended infeasible from the same start"
+        elif point.kind == "epsilon" and previous is not None and _same_nlp_met(previous, point):
+            why = f"the optimum of {previous[0].id} meets this level: its bound is inactive there"
+        if why:
             row = _row(point, None, None)
-            row["status"] = f"{SKIPPED} (tighter than {unreached}, which ended infeasible from the same start)"
-            out.append((row, None, None))
+            row["status"] = f"{SKIPPED} ({why})"
+            out.append((row, None))
         else:
-            out.append(_chain_point(lp, nlp, point, worn, warm))
+            out.append(_solve_point(nlp, point, warm))
             if point.kind == "epsilon" and out[-1][0]["status"].startswith(INFEASIBLE):
                 unreached = point.id
-        if out[-1][2] is not None:  # a failed point leaves the next one the previous warm start
-            warm = out[-1][2]
-        if tick is not None:
-            tick.put(1)
+            res = out[-1][1]
+            previous = (point, res) if res is not None and point.kind == "epsilon" else previous
+        if out[-1][1] is not None:  # a failed point leaves the next one the previous warm start
+            warm = out[-1][1].warm_start
+        tick(1)
     return out
 
 
-def _chain_point(
-    lp: LoadedProblem, nlp: DesignNLP, point: SweepPoint, worn: PeakPressure, warm: WarmStart | None
-) -> tuple[dict, dict | None, WarmStart | None]:
-    """One point of a chain: Ipopt (warm-started), then the independent verification; failures recorded."""
+def _same_nlp_met(previous: tuple[SweepPoint, NLPResult], point: SweepPoint) -> bool:
+    """``point`` has the weights of the solved ``previous`` point, whose optimum meets all its ε bounds."""
+    done, res = previous
+    return done.weights == point.weights and all(res.terms[n] <= bound for n, bound in point.epsilon.items())
+
+
+def _solve_point(nlp: DesignNLP, point: SweepPoint, warm: WarmStart | None) -> tuple[dict, NLPResult | None]:
+    """Ipopt on one point (warm-started where a neighbour gives the start); failures recorded in the row."""
     try:
         res = nlp.solve(point.weights, point.epsilon, warm=warm, trust_region=warm is None)
-        if res.max_violation > 1e-4:
-            row = _row(point, res, None)
-            row["status"] = f"{INFEASIBLE} ({res.status}, violation {res.max_violation:.2g})"
-            return row, None, None
-        t0 = time.perf_counter()
-        ver = verify_optimum(lp, res, worn)
-        row = _row(point, res, ver)
-        row["verify_time_s"] = time.perf_counter() - t0
-        return row, ver["profiles"], res.warm_start
     except Exception as e:  # noqa: BLE001 - one point's failure (any stage) is recorded, the sweep goes on
-        kind = "" if isinstance(e, RpoError) else f"{type(e).__name__}: "
-        return _row(point, None, None, kind + str(e).splitlines()[0][:120]), None, None
+        return _failed(point, e), None
+    if res.max_violation > 1e-4:
+        row = _row(point, res, None)
+        row["status"] = f"{INFEASIBLE} ({res.status}, violation {res.max_violation:.2g})"
+        return row, None
+    return _row(point, res, None), res
 
 
-def _worker_init(tick) -> None:
-    """In a worker: ignore SIGINT (the parent handles it), let SIGTERM end the process, keep the progress queue.
+def _failed(point: SweepPoint, e: Exception) -> dict:
+    kind = "" if isinstance(e, RpoError) else f"{type(e).__name__}: "
+    return _row(point, None, None, kind + str(e).splitlines()[0][:120])
 
-    Forked workers inherit the CLI's handlers, whose exceptions CasADi would swallow inside Ipopt callbacks.
+
+def verify_point(
+    path: str, point: SweepPoint, res: NLPResult, worn: PeakPressure
+) -> tuple[dict, dict[str, pd.DataFrame] | None]:
+    """The independent verification of one point's optimum (:func:`verify_optimum`): its full row and profiles.
+
+    A verification that fails makes the point failed, as before its NLP terms were known (``(row, None)``).
     """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    _WORKER["tick"] = tick
+    lp = _problem_of(path)
+    t0 = time.perf_counter()
+    try:
+        ver = verify_optimum(lp, res, worn)
+    except Exception as e:  # noqa: BLE001 - recorded as the point's status
+        return _failed(point, e), None
+    row = _row(point, res, ver)
+    row["verify_time_s"] = time.perf_counter() - t0
+    return row, ver["profiles"]
 
 
-class _Tick:
-    """``put(n)``: ``n`` points of a stage done, told to ``progress(n, total)`` (a chain run in this process)."""
-
-    def __init__(self, progress, total: int) -> None:
-        self.progress, self.total = progress, total
-
-    def put(self, n: int) -> None:
-        self.progress(n, self.total)
+#: priorities of the sweep's tasks: a chain's NLP solves are sequential (the longest chain is the sweep's critical
+#: path), verifications are independent and fill the workers' idle time
+CHAIN_PRIORITY, VERIFY_PRIORITY = 1, 0
 
 
-def _drain(ticks, progress, total: int, until: int = 0, timeout: float = 0.0) -> int:
-    """Tell ``progress`` the points the workers have finished since the last call; returns how many.
-
-    With ``until``, waits up to ``timeout`` [s] for that many (a worker's last tick may still be in its queue's
-    feeder thread when its chain's result has already arrived).
-    """
-    n = 0
-    while True:
-        try:
-            k = ticks.get(timeout=timeout) if n < until else ticks.get_nowait()
-        except queue.Empty:
-            return n
-        progress(k, total)
-        n += k
-
-
-class _LocalWorkers:
-    """The local worker processes of a whole sweep (both stages), each building the problem's NLP once.
-
-    A context manager: the workers ignore SIGINT (a Ctrl-C reaches the whole process group, and CasADi would
-    turn it into a failed point and go on); the parent handles it, and on any exception leaving the block ends
-    them at once. Each worker puts a tick on a queue after every point, which the parent turns into progress
-    while it waits.
-    """
-
-    def __init__(self, workers: int) -> None:
-        self.ticks = multiprocessing.get_context().Queue()
-        self.pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(self.ticks,))
-        self.workers = workers
-
-    def prebuild(self, path: str) -> None:
-        """Let every worker build the NLP now (e.g. while the parent designs the problem's own rails).
-
-        Not waited for, and a failure is left to the chains (each reports it as its points' status); with
-        every worker idle each takes one build, else a second build is a cached no-op.
-        """
-        for _ in range(self.workers):
-            self.pool.submit(_nlp_of, path)
-
-    def run(self, path: str, groups, worn, starts, progress, total: int) -> list:
-        pending = {self.pool.submit(run_chain, path, g, worn, w) for g, w in zip(groups, starts, strict=True)}
-        results, told = [], 0
-        while pending:
-            done, pending = wait(pending, timeout=PROGRESS_POLL_S, return_when=FIRST_COMPLETED)
-            told += _drain(self.ticks, progress, total)
-            for fut in done:
-                results += fut.result()
-        _drain(self.ticks, progress, total, until=len(results) - told, timeout=PROGRESS_POLL_S)
-        return results
-
-    def __enter__(self) -> _LocalWorkers:
-        return self
-
-    def __exit__(self, kind, value, traceback) -> None:
-        if kind is None:
-            self.pool.shutdown()
-            return
-        for proc in list((self.pool._processes or {}).values()):
-            proc.terminate()
-        self.pool.shutdown(wait=False, cancel_futures=True)
-
-
-def _run_all(
+def _pipeline(
+    executor,
     path: str,
-    groups: list[list[SweepPoint]],
-    worn: PeakPressure | None,
-    local: _LocalWorkers | None,
-    scheduler: str | None,
+    weighted: list[list[SweepPoint]],
+    epsilon_of,
+    worn_of,
     progress,
-    starts: list[WarmStart | None] | None = None,
-) -> list:
-    """The chains of one stage on the Dask cluster at ``scheduler``, on the ``local`` workers, or in this process."""
-    results = []
-    total = sum(len(g) for g in groups)
-    starts = starts or [None] * len(groups)
-    progress(0, total)  # the stage starts (a progress bar's clock starts here)
-    if scheduler:
-        from distributed import Client
+    total: int,
+) -> tuple[list[tuple[dict, dict | None]], float]:
+    """Run the weighted chains, then the ε chains, and verify every solved point, as the workers come free.
 
-        with Client(scheduler) as client:
-            futures = [
-                client.submit(run_chain, path, g, worn, w, pure=False) for g, w in zip(groups, starts, strict=True)
-            ]
-            for fut in futures:
-                res = fut.result()
-                results += res
-                progress(len(res), total)
-        return results
-    if local is None:
-        tick = _Tick(progress, total)
-        for g, w in zip(groups, starts, strict=True):
-            results += run_chain(path, g, worn, w, tick)
-        return results
-    return local.run(path, groups, worn, starts, progress, total)
+    ``epsilon_of(results)`` gives the ε chains and their warm starts from the weighted chains' ``(row, result)``
+    (all of them: the levels span their front); ``worn_of()`` the worn rails' :class:`PeakPressure`, asked for
+    once the first chains run (only the verifications need it). A free worker takes a ready chain before a
+    ready verification. ``progress(n, total)``: ``total`` steps, one per solved and one per verified point
+    (a point that is not verified counts both at once). Returns the ``(row, profiles)`` of every point and the
+    time [s] at which the last weighted chain ended.
+    """
+    ready: list[tuple] = [("chain", g, None, "weighted") for g in weighted]
+    # the table's order: the weighted chains', then the ε chains' points (the rows arrive as the tasks end)
+    order = {p.id: k for k, p in enumerate(p for g in weighted for p in g)}
+    running: dict = {}
+    done_rows: list[tuple[dict, dict | None]] = []
+    weighted_results: list[tuple[dict, NLPResult | None]] = []
+    left, worn, told, solved = len(weighted), None, 0, 0
+    t0, t_weighted = time.perf_counter(), 0.0
+    progress(0, total)
+    while ready or running:
+        while ready and (executor.capacity is None or len(running) < executor.capacity):
+            # chains first (ready keeps them ahead of the verifications), then verifications in order
+            task = ready.pop(0)
+            if task[0] == "chain":
+                fut = executor.submit(solve_chain, path, task[1], task[2], priority=CHAIN_PRIORITY)
+            else:
+                worn = worn if worn is not None else worn_of()
+                fut = executor.submit(verify_point, path, task[1], task[2], worn, priority=VERIFY_PRIORITY)
+            running[fut] = task
+        if worn is None:
+            worn = worn_of()
+        done = executor.wait(running, PROGRESS_POLL_S)
+        told += executor.drain(progress, total)
+        for fut in done:
+            task = running.pop(fut)
+            if task[0] == "verify":
+                done_rows.append(fut.result())
+                progress(1, total)
+                continue
+            results = fut.result()
+            solved += len(results)
+            if not executor.ticks:
+                progress(len(results), total)
+            unverified = [(row, None) for row, res in results if res is None]
+            done_rows += unverified
+            if unverified:
+                progress(len(unverified), total)
+            points = {p.id: p for p in task[1]}
+            ready += [("verify", points[row["id"]], res) for row, res in results if res is not None]
+            if task[3] == "weighted":
+                weighted_results += results
+                left -= 1
+                if left == 0:
+                    t_weighted = time.perf_counter() - t0
+                    groups, starts = epsilon_of(weighted_results)
+                    chains_now = [("chain", g, w, "epsilon") for g, w in zip(groups, starts, strict=True)]
+                    order.update({p.id: len(order) + k for k, p in enumerate(p for g in groups for p in g)})
+                    ready = chains_now + ready
+    if executor.ticks:
+        executor.drain(progress, total, until=solved - told, timeout=PROGRESS_POLL_S)
+    done_rows.sort(key=lambda rp: order[rp[0]["id"]])
+    return done_rows, t_weighted
 
 
 def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | None = None, progress=None) -> ParetoRun:
-    """Run the whole sweep (weighted sum, then ε-constraint) and build the verified front.
+    """Run the whole sweep (weighted sum, then ε-constraint, every point verified) and build the verified front.
 
     Parameters
     ----------
     workers : int, optional
         Local worker processes (default ``optimize.pareto.workers``).
     scheduler : str, optional
-        Address of an existing Dask scheduler (``tcp://host:port``); the points then run there.
+        Address of an existing Dask scheduler (``tcp://host:port``); the tasks then run there.
     progress : callable, optional
-        ``progress(done_now, total)`` as the points finish (``done_now = 0`` when a stage of ``total`` points
-        starts; per chain on a Dask cluster).
+        ``progress(done_now, total)`` as the steps finish (``done_now = 0`` when the sweep of ``total`` steps
+        starts: one NLP solve and one verification per point; on a Dask cluster a chain's solves count when it
+        ends).
     """
     t0 = time.perf_counter()
     cfg = lp.problem.optimize.pareto
     workers = cfg.workers if workers is None else workers
     progress = progress or (lambda *_: None)
     path = str(Path(lp.path).resolve())
-    with _LocalWorkers(workers) if workers > 1 and not scheduler else nullcontext() as local:
-        if local is not None:
-            local.prebuild(path)
-        stages = _sweep(lp, path, workers, local, scheduler, progress)
-    results, goal, own, worn, t_own, t_weighted = stages
+    n_chains = max(workers, 1)
+    goal, own, original, t_own = None, None, None, 0.0
+    points: list[SweepPoint] = []
+    if scheduler:
+        executor = DaskCluster(scheduler)
+    elif workers > 1:
+        executor = LocalProcesses(workers)
+    else:
+        executor = None
+    with executor if executor is not None else nullcontext():
+        if isinstance(executor, LocalProcesses):
+            executor.prebuild(_nlp_of, path)
+        goal, own, original = _own_design(lp)
+        t_own = time.perf_counter() - t0
+        points = sweep_points(lp, goal)
+        n_eps = 2 * cfg.epsilon_points
+        total = 2 * (len(points) + n_eps)
+        worn_box: list[PeakPressure] = []
+
+        def worn_of() -> PeakPressure:
+            # the reference of every point's stress goal, found once (the verifications receive it)
+            if not worn_box:
+                worn_box.append(peak_pressure(original, lp.problem.verify.load, lp.problem.design.y_end))
+            return worn_box[0]
+
+        def epsilon_of(results):
+            return epsilon_chains(lp, results, n_chains, goal)
+
+        run_on = executor if executor is not None else InProcess(progress, total)
+        rows, t_weighted = _pipeline(run_on, path, chains(points, n_chains), epsilon_of, worn_of, progress, total)
+        worn = worn_of()
     wall = time.perf_counter() - t0
     times = {
         "wall": wall,
         "own_design": t_own,
-        "weighted_stage": t_weighted,
-        "epsilon_stage": wall - t_own - t_weighted,
+        "weighted_chains": t_weighted,
+        "after_weighted_chains": wall - t_own - t_weighted,
     }
-    return _summarise(lp, results, goal, own, worn, times, workers, scheduler)
+    return _summarise(lp, rows, goal, own, worn, times, workers, scheduler)
 
 
-def _sweep(
-    lp: LoadedProblem, path: str, workers: int, local: _LocalWorkers | None, scheduler: str | None, progress
-) -> tuple:
-    """The problem's own design (goal bounds), the weighted-sum stage, then the ε chains (results and times)."""
-    t0 = time.perf_counter()
-    cfg = lp.problem.optimize.pareto
-    goal, own, original = None, None, None
-    if cfg.goal_constraints:
-        from rpo.problem.run import solve
+def _own_design(lp: LoadedProblem):
+    """The goal bounds from the problem's own design (:func:`goal_epsilon`), its verified error, the worn table.
 
-        # the problem's own design: how much of the RRD-error budget its load compensation spends (if it
-        # cannot be designed, the whole budget is taken; the verification still decides every goal)
-        try:
-            own_run = solve(lp, progress=lambda *_: None)
-            own, original = own_run.summary["rrd_error_pct"], own_run.original
-        except SolveError:
-            own = None
-        goal = goal_epsilon(lp, 0.0 if own is None else own)
-    if original is None:
-        from rpo.contact.sweep import contact_sweep
+    How much of the RRD-error budget its load compensation spends; if it cannot be designed, the whole budget
+    is taken (the verification still decides every goal). Without goal constraints: ``(None, None, table)``.
+    """
+    from rpo.contact.sweep import contact_sweep
 
-        original = contact_sweep(lp.pair(), lp.sweep())
-    # the reference of every point's stress goal, found once (the workers receive it)
-    worn = peak_pressure(original, lp.problem.verify.load, lp.problem.design.y_end)
-    points = sweep_points(lp, goal)
-    n_chains = max(workers, 1)
-    t_own = time.perf_counter() - t0
-    results = _run_all(path, chains(points, n_chains), worn, local, scheduler, progress)
-    t_weighted = time.perf_counter() - t0 - t_own
-    groups, starts = epsilon_chains(lp, results, n_chains, goal)
-    if groups:
-        results += _run_all(path, groups, worn, local, scheduler, progress, starts)
-    return results, goal, own, worn, t_own, t_weighted
+    if not lp.problem.optimize.pareto.goal_constraints:
+        return None, None, contact_sweep(lp.pair(), lp.sweep())
+    from rpo.problem.run import solve
+
+    try:
+        own_run = solve(lp, progress=lambda *_: None, loaded=False)
+    except SolveError:
+        return goal_epsilon(lp, 0.0), None, contact_sweep(lp.pair(), lp.sweep())
+    own = own_run.summary["rrd_error_pct"]
+    return goal_epsilon(lp, own), own, own_run.original
 
 
 def _summarise(
     lp: LoadedProblem, results: list, goal, own, worn: PeakPressure, times: dict, workers: int, scheduler: str | None
 ) -> ParetoRun:
     """The table, the verified front, the knee and the summary of a finished sweep."""
-    rows = [r for r, _, _ in results]
-    profiles = {r["id"]: p for r, p, _ in results if p is not None}
+    rows = [r for r, _ in results]
+    profiles = {r["id"]: p for r, p in results if p is not None}
     chosen = {r["id"]: r.pop("chosen") for r in rows if "chosen" in r}
     table = pd.DataFrame(rows)
     for c in PARETO_COLUMNS:
@@ -615,12 +624,13 @@ def _summarise(
         "hypervolume_reference": front.reference_point().tolist() if nd.any() else None,
         "objectives": list(OBJECTIVES),
         "wall_time_s": times["wall"],
-        # where the time goes: the own design (goal bounds), the two sweep stages (wall), and the sums over the
-        # points of the Ipopt and verification times (CPU of the workers, roughly)
+        # where the time goes: the own design (goal bounds), the weighted chains' end and the rest (wall; the
+        # verifications overlap both), and the sums over the points of the Ipopt and verification times (CPU of
+        # the workers, roughly)
         "time_s": {
             "own_design": times["own_design"],
-            "weighted_stage": times["weighted_stage"],
-            "epsilon_stage": times["epsilon_stage"],
+            "weighted_chains": times["weighted_chains"],
+            "after_weighted_chains": times["after_weighted_chains"],
             "nlp_sum": float(np.nansum(table.wall_time_s.to_numpy(float))),
             "verify_sum": float(np.nansum(table.verify_time_s.to_numpy(float))),
         },
@@ -660,8 +670,9 @@ def epsilon_chains(
 ) -> tuple[list[list[SweepPoint]], list[WarmStart | None]]:
     """ε-constraint chains on f_stress and on f_removal, with the warm start of each chain.
 
-    The levels lie strictly between the smallest and largest value of the term on the weighted sum's own
-    front: the verified weighted points that no other dominates in the NLP terms the sweep trades (with
+    ``results``: the weighted chains' ``(row, NLPResult or None)`` (:func:`solve_chain`). The levels lie strictly
+    between the smallest and largest value of the term on the weighted sum's own front: the feasible weighted
+    points that no other dominates in the NLP terms the sweep trades (with
     ``goal``: f_rrd, f_stress, f_removal; without: all four) — the payoff range of the ε-constraint method,
     not stretched by a dominated outlier (on the goal-constrained flagship one weighted point removed 47 mm²
     where the front spans 2.6-6.7 mm²). Each term's levels form ``n_chains`` contiguous chains (the workers
@@ -673,7 +684,7 @@ def epsilon_chains(
     other traded terms weigh 1, as at the centre of the simplex's opposite edge, else the problem's weights.
     """
     cfg = lp.problem.optimize.pareto
-    ok = [(r, w) for r, _, w in results if w is not None and np.isfinite(r.get("f_rrd", np.nan))]
+    ok = [(r, res.warm_start) for r, res in results if res is not None and np.isfinite(r.get("f_rrd", np.nan))]
     groups, starts = [], []
     if len(ok) < 2 or not cfg.epsilon_points:
         return groups, starts

@@ -145,11 +145,13 @@ def relative_curvature(design: RailDesign, y_end: float) -> dict:
     return out
 
 
-def solve(lp: LoadedProblem, progress=print, chosen: tuple | None = None) -> DesignRun:
+def solve(lp: LoadedProblem, progress=print, chosen: tuple | None = None, loaded: bool = True) -> DesignRun:
     """Run the design problem (no files written).
 
     ``chosen = (rrd, band, roll0)`` replaces the problem's own targets and centre roll
     (the optimum of ``rpo optimize``); everything else is as ``rpo design`` does it.
+    ``loaded=False`` leaves out the loaded verification (its figures and goals): the rigid design and its
+    verification only, e.g. where only the rigid RRD error is wanted (``rpo pareto``'s goal bounds).
     """
     pr = lp.problem
     t0 = time.perf_counter()
@@ -288,6 +290,8 @@ def solve(lp: LoadedProblem, progress=print, chosen: tuple | None = None) -> Des
     }
     if not np.all(np.isfinite(ver.table.delta_r[inside])):
         raise SolveError("verification", "the forward contact on the new rails has no ΔR somewhere in the range")
+    if not loaded:
+        return DesignRun(design, ver, original, target, summary)
     progress("  loaded verification (Kik-Piotrowski patches, rigid wheelset) ...")
     t_loaded = time.perf_counter()
     loads = {LOADED_CHECK, float(pr.verify.load), *(float(q) for q in (g.rrd_error_pct_loaded or {}))}

@@ -546,6 +546,8 @@ class DesignNLP:
         lbg = np.concatenate([np.broadcast_to(np.asarray(v[1], float), (v[0].numel(),)) for v in cons.values()])
         ubg = np.concatenate([np.broadcast_to(np.asarray(v[2], float), (v[0].numel(),)) for v in cons.values()])
         self.lbg, self.ubg = lbg, ubg
+        #: the lower bounds of the current solve (:meth:`solve` relaxes f_rrd's epigraph rows where it is idle)
+        self._lbg_now = lbg
         lbw, ubw = dv.bounds()
         self.lbx = np.concatenate([lbw, lbx_extra, np.zeros(tau.numel())])
         self.ubx = np.concatenate([ubw, ubx_extra, np.full(tau.numel(), np.inf)])
@@ -620,7 +622,7 @@ class DesignNLP:
     def _is_feasible(self, x: np.ndarray) -> bool:
         """Constraints met at ``x`` within 1e-6 (scaled rows; the NLP parameters of the current solve)."""
         g = np.array(self.g_f(x, self._p_now)).ravel()
-        return bool(np.all(np.isfinite(g)) and np.all(g >= self.lbg - 1e-6) and np.all(g <= self.ubg + 1e-6))
+        return bool(np.all(np.isfinite(g)) and np.all(g >= self._lbg_now - 1e-6) and np.all(g <= self.ubg + 1e-6))
 
     def _hessian(
         self,
@@ -1259,6 +1261,15 @@ class DesignNLP:
             x0 = self.point(start)
         elif warm is None and self.settings.screening > 0:
             x0, screening = self.screen(np.concatenate([wv, ev]), self.settings.screening)
+        # f_rrd idle (no weight, no ε bound): its epigraph variables would be moved by the barrier alone, and
+        # Ipopt's one primal step length, cut to keep them inside their bounds, stalled every other variable (a
+        # reduced collocation NLP ended at 2.55 from 1.31, measured): they are fixed and their rows relaxed
+        idle = wv[TERMS.index("f_rrd")] == 0.0 and "f_rrd" not in (epsilon or {})
+        lbg = self.lbg.copy()
+        tau = slice(self.n_w + self.n_nodes, self.lbx.size)
+        if idle:
+            lbg[[i for i, b in enumerate(self.row_blocks) if b == "rrd_epigraph"]] = -np.inf
+        self._lbg_now = lbg
         t0 = time.perf_counter()
         n_jac = len(self._trace.jacobian_seconds) if self._trace is not None else 0
         attempts = []
@@ -1266,7 +1277,9 @@ class DesignNLP:
         # a trust region around the start: if Ipopt ends infeasible, solve again in a box shrunk 4 times
         for radius in TRUST_RADII if trust_region else TRUST_RADII[:1]:
             lbx, ubx = self._box(x0, radius)
-            args = dict(x0=x0, p=np.concatenate([wv, ev]), lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg)
+            if idle:
+                lbx[tau] = ubx[tau] = x0[tau]
+            args = dict(x0=x0, p=np.concatenate([wv, ev]), lbx=lbx, ubx=ubx, lbg=lbg, ubg=self.ubg)
             solver = self.solver
             if warm is not None:
                 args.update(lam_g0=warm.lam_g, lam_x0=warm.lam_x)
@@ -1289,7 +1302,7 @@ class DesignNLP:
                 )
             x = np.array(sol["x"]).ravel()
             g = np.array(sol["g"]).ravel()
-            viol = float(max(np.max(self.lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
+            viol = float(max(np.max(lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
             best = self._best.best
             kept = None
             converged = st.get("return_status") == "Solve_Succeeded" and viol <= 1e-6
@@ -1299,7 +1312,7 @@ class DesignNLP:
                 # iterate below it lies in another basin the barrier steered away from)
                 x, kept = best[1], best[2]
                 g = np.array(self.g_f(x, args["p"])).ravel()
-                viol = float(max(np.max(self.lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
+                viol = float(max(np.max(lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
             attempts.append(
                 {
                     "radius": radius,
@@ -1341,7 +1354,7 @@ class DesignNLP:
         }
         stats["attempts"] = attempts
         # the constraint blocks violated at the end point, worst first (scaled rows, as Ipopt sees them)
-        short = np.maximum(self.lbg - g, g - self.ubg)
+        short = np.maximum(lbg - g, g - self.ubg)
         bad = [(self.row_blocks[i], float(short[i])) for i in np.argsort(-short) if short[i] > 1e-6]
         stats["violated_blocks"] = {}
         for name, v in bad:

@@ -105,7 +105,6 @@ def cases() -> dict[str, tuple[Callable[[], object], str]]:
 
 def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
     """The design NLP of the flagship: one constraint Jacobian (IDAS forward sensitivities) and one solve."""
-    import casadi as ca
 
     from rpo.optimize.objectives import TERMS
     from rpo.problem import load_problem
@@ -127,18 +126,26 @@ def _optimize_cases(flagship) -> dict[str, tuple[Callable[[], object], str]]:
     centre4.write_text(text.replace("    centre: 8.5\n", "    centre: 4.0\n"))
     nlp4 = problem_nlp(load_problem(centre4)).nlp
     x = nlp.x_start()
-    xs = ca.MX.sym("x", x.size)
     pv = np.concatenate([nlp.weights_vector(nlp.settings.weights), np.full(len(TERMS), 1e6)])
-    jac = ca.Function("nlp_constraint_jacobian", [xs], [ca.jacobian(nlp.g_f(xs, pv), xs)])
+    # Ipopt's own constraint Jacobian, each call at a new point (the trace's Jacobian is cached per point)
+    jac_g = nlp.solver.get_function("nlp_jac_g")
+    moved = iter(range(1, 10**6))
+
+    def jac() -> object:
+        xk = x.copy()
+        xk[: nlp.n_w] += 1e-6 * next(moved)
+        return jac_g(xk, pv)
+
     return {
         "optimize_build_flagship": (
             lambda: problem_nlp(flagship),
             "design NLP of lma_cn60_worn built (forward contact, KP scale, start trace, CasADi graph, Ipopt)",
         ),
         "optimize_jacobian_flagship": (
-            lambda: jac(x),
-            f"one constraint Jacobian of the flagship NLP ({nlp.n_w} variables, IDAS forward sensitivities "
-            "on both branches, idas_tol from the problem)",
+            jac,
+            f"one constraint Jacobian of the flagship NLP as Ipopt evaluates it (nlp_jac_g: {nlp.n_w} design "
+            "variables with IDAS forward sensitivities on both branches, idas_tol from the problem; f_rrd's "
+            "epigraph variables)",
         ),
         "optimize_screen_flagship": (
             lambda: nlp.screen(pv, nlp.settings.screening),

@@ -98,21 +98,16 @@ def test_collocation_optimum_is_an_optimum_of_the_shooting_nlp(tmp_path):
     assert by_idas < start - 0.02
 
 
-#: band variables that are free at the full NLP's optimum (the knee sits at its upper bound 2.0 mm)
-FREE_BAND = ("band.centre", "band.rate", "band.rate_end", "band.knee_width")
+#: the band's variables: at the full NLP's optimum each is free (zero gradient) or at a bound it presses on
+BAND = ("band.centre", "band.rate", "band.rate_end", "band.knee", "band.knee_width")
 
 
 @pytest.mark.slow
-# not strict: on current main the line search fails (deterministically here, but another machine's floating
-# point may let it converge, which must not fail CI); an XPASS in the report says the marker can go
-@pytest.mark.xfail(
-    strict=False,
-    reason="passed on main 67eee2e; on f1ea2fb (convex rows of 020eaaf) Ipopt stalled, on 6c4c0eb (cut-depth "
-    "rows) its line search fails at tol 1e-7 (docs/optimization.md, 'Not yet on main')",
-)
 def test_collocation_reaches_the_shooting_optimum_of_the_full_nlp():
     # the full NLP (default weights, 11 variables) of the tread problem, both methods on 0.25 mm nodes, from the
-    # same (screened) start; tight tolerances so that both end at a KKT point, not at Ipopt's acceptable level
+    # same (screened) start; tight tolerances so that both end at a KKT point, not at Ipopt's acceptable level.
+    # (Failed on main 6c4c0eb-36ed345, collocation's line search lost at tol 1e-7; passes since f_rrd is an
+    # epigraph, 7a33d0d/36ed345: docs/optimization.md, "Shooting and collocation")
     lp = load_problem(PROBLEM)
     tight = dict(step=STEP, idas_tol=1e-10, ipopt_tol=1e-7, acceptable_iter=0)
     col = problem_nlp(lp, settings_of(lp, method="collocation", max_iter=150, **tight)).nlp
@@ -121,26 +116,32 @@ def test_collocation_reaches_the_shooting_optimum_of_the_full_nlp():
     x0, record = sho.screen(p, sho.settings.screening)
     w0 = x0[: sho.n_w]
     r = col.solve(start=w0)
-    # exact reduced Hessian: 52 iterations measured (the damped one crept at 3.5 % per iteration past 300)
+    # exact reduced Hessian: 43 iterations measured on main 36ed345 (52 on 67eee2e)
     assert r.status == "Solve_Succeeded"
     own = float(col.fg_f(r.x_full, p)[0])
     by_idas = float(sho.fg_f(sho.point(r.w), p)[0])
-    # the trapezoidal rule's error in the objective: measured 0.09 % at 0.25 mm, 5.6-6.2x less per halving of
-    # the nodes; 0.3 % would be a wrong transcription, not the rule
+    # the trapezoidal rule's error in the objective: measured 0.004 % at 0.25 mm on 36ed345 (0.09 % on 67eee2e,
+    # 5.6-6.2x less per halving of the nodes); 0.3 % would be a wrong transcription, not the rule
     assert abs(own - by_idas) < 3e-3 * by_idas
-    assert by_idas < record["objective"] - 0.01  # the screened start: 0.1395 -> 0.1174 measured
-    # the shooting objective is stationary there up to the rule's error: its gradient in the free band variables
-    # (scaled) measured at most 5.2e-4 (0 at shooting's own optimum, 7.4e-7 below in objective and within 0.011 mm;
-    # 0.11 at the screened start, docs/optimization.md); 2e-3 leaves room for another machine's rounding, while a
-    # point away from a shooting optimum shows the start's order of magnitude (the bound is 1/10 of the start's)
-    # (f_rrd's epigraph held at the optimum's: the band variables do not move ΔR*)
+    assert by_idas < record["objective"] - 0.01  # the screened start: 0.2145 -> 0.2019 measured
+    # collocation's optimum is a KKT point of the shooting NLP in the band's variables, up to the rule's error:
+    # each free one's shooting gradient (scaled) measured at most 5.4e-5 (0.12 at the screened start), rate_end
+    # at its upper bound with the gradient pressing on it (-0.105, its bound multiplier 0.105); 2e-3 leaves room
+    # for another machine's rounding, while a point away from a shooting optimum shows the start's order of
+    # magnitude. (f_rrd's epigraph is held at the optimum's: the band variables do not move ΔR*.)
     x = ca.MX.sym("w", sho.n_w)
     tau = ca.DM(sho.point(r.w)[sho.n_w :])
     gradient = ca.Function("shooting_gradient", [x], [ca.gradient(sho.fg_f(ca.vertcat(x, tau), p)[0], x)])
     names = sho.variables.names
-    free = [names.index(n) for n in FREE_BAND]
-    at_optimum = np.abs(np.array(gradient(r.w)).ravel()[free])
-    at_start = np.abs(np.array(gradient(w0)).ravel()[free])
-    assert at_optimum.max() < 2e-3 < 0.1 * at_start.max(), (at_optimum, at_start)
-    # the knee sits at its upper bound (2.0 mm) at the optimum of both methods
-    assert r.values["band.knee"] > 2.0 - 1e-3
+    g = np.array(gradient(r.w)).ravel()
+    for name in BAND:
+        i = names.index(name)
+        at_upper, at_lower = r.w[i] > sho.ubx[i] - 1e-6, r.w[i] < sho.lbx[i] + 1e-6
+        if at_upper:
+            assert g[i] < 2e-3, (name, g[i])
+        elif at_lower:
+            assert g[i] > -2e-3, (name, g[i])
+        else:
+            assert abs(g[i]) < 2e-3, (name, g[i])
+    at_start = np.abs(np.array(gradient(w0)).ravel()[[names.index(n) for n in BAND]])
+    assert 2e-3 < 0.1 * at_start.max()

@@ -548,6 +548,9 @@ class DesignNLP:
         self.lbg, self.ubg = lbg, ubg
         #: the lower bounds of the current solve (:meth:`solve` relaxes f_rrd's epigraph rows where it is idle)
         self._lbg_now = lbg
+        #: f_rrd's epigraph: its rows and its variables (after the design variables and node states)
+        self._epigraph_rows = np.array([i for i, b in enumerate(self.row_blocks) if b == "rrd_epigraph"])
+        self._tau_slice = slice(self.n_w + self.n_nodes, self.n_w + self.n_nodes + tau.numel())
         lbw, ubw = dv.bounds()
         self.lbx = np.concatenate([lbw, lbx_extra, np.zeros(tau.numel())])
         self.ubx = np.concatenate([ubw, ubx_extra, np.full(tau.numel(), np.inf)])
@@ -567,8 +570,9 @@ class DesignNLP:
         )
         opts = {
             "ipopt.tol": settings.ipopt_tol,
-            # the objective is evaluated through IDAS at idas_tol (1e-6 by default): below a scaled NLP error of
-            # 1e-3 the iterations only creep (measured on the flagship, objective changes < 1 %)
+            # the objective is evaluated through IDAS at idas_tol (1e-6 by default): the dual infeasibility stays
+            # at 1e-3-1e-2 while the objective no longer moves, so the acceptable exit is on the objective's change
+            # with the constraints met (docs/optimization.md §2)
             "ipopt.acceptable_tol": 1e-2,
             "ipopt.acceptable_obj_change_tol": 1e-4,
             "ipopt.acceptable_constr_viol_tol": 1e-4,
@@ -618,6 +622,10 @@ class DesignNLP:
         self.build_time_s = time.perf_counter() - t_build
 
     # -- construction -------------------------------------------------------------------------------
+
+    def _violation(self, g: np.ndarray, lbg: np.ndarray) -> float:
+        """Largest violation of the rows ``g`` of a solve with lower bounds ``lbg`` (scaled rows)."""
+        return float(max(np.max(lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
 
     def _is_feasible(self, x: np.ndarray) -> bool:
         """Constraints met at ``x`` within 1e-6 (scaled rows; the NLP parameters of the current solve)."""
@@ -1266,9 +1274,8 @@ class DesignNLP:
         # reduced collocation NLP ended at 2.55 from 1.31, measured): they are fixed and their rows relaxed
         idle = wv[TERMS.index("f_rrd")] == 0.0 and "f_rrd" not in (epsilon or {})
         lbg = self.lbg.copy()
-        tau = slice(self.n_w + self.n_nodes, self.lbx.size)
         if idle:
-            lbg[[i for i, b in enumerate(self.row_blocks) if b == "rrd_epigraph"]] = -np.inf
+            lbg[self._epigraph_rows] = -np.inf
         self._lbg_now = lbg
         t0 = time.perf_counter()
         n_jac = len(self._trace.jacobian_seconds) if self._trace is not None else 0
@@ -1278,7 +1285,7 @@ class DesignNLP:
         for radius in TRUST_RADII if trust_region else TRUST_RADII[:1]:
             lbx, ubx = self._box(x0, radius)
             if idle:
-                lbx[tau] = ubx[tau] = x0[tau]
+                lbx[self._tau_slice] = ubx[self._tau_slice] = x0[self._tau_slice]
             args = dict(x0=x0, p=np.concatenate([wv, ev]), lbx=lbx, ubx=ubx, lbg=lbg, ubg=self.ubg)
             solver = self.solver
             if warm is not None:
@@ -1302,7 +1309,7 @@ class DesignNLP:
                 )
             x = np.array(sol["x"]).ravel()
             g = np.array(sol["g"]).ravel()
-            viol = float(max(np.max(lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
+            viol = self._violation(g, lbg)
             best = self._best.best
             kept = None
             converged = st.get("return_status") == "Solve_Succeeded" and viol <= 1e-6
@@ -1312,7 +1319,7 @@ class DesignNLP:
                 # iterate below it lies in another basin the barrier steered away from)
                 x, kept = best[1], best[2]
                 g = np.array(self.g_f(x, args["p"])).ravel()
-                viol = float(max(np.max(lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0)))
+                viol = self._violation(g, lbg)
             attempts.append(
                 {
                     "radius": radius,

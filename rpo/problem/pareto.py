@@ -35,6 +35,7 @@ from __future__ import annotations
 import time
 from contextlib import nullcontext
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -124,7 +125,7 @@ TERM_RESOLUTION = {"f_rrd": 1e-3, "f_conicity": 1e-5, "f_stress": 1e-3, "f_remov
 STRESS_GOAL_PCT = 10.0
 
 #: status (prefix) of a point whose NLP ended infeasible, and of an ε level not solved because a looser level of
-#: its chain did (:func:`run_chain`)
+#: its chain did or whose bound is inactive (:func:`solve_chain`)
 INFEASIBLE = "infeasible"
 SKIPPED = "skipped"
 #: how often the parent looks for finished points while the workers run [s]
@@ -443,11 +444,11 @@ def _pipeline(
     """Run the weighted chains, then the ε chains, and verify every solved point, as the workers come free.
 
     ``epsilon_of(results)`` gives the ε chains and their warm starts from the weighted chains' ``(row, result)``
-    (all of them: the levels span their front); ``worn_of()`` the worn rails' :class:`PeakPressure`, asked for
-    once the first chains run (only the verifications need it). A free worker takes a ready chain before a
-    ready verification. ``progress(n, total)``: ``total`` steps, one per solved and one per verified point
-    (a point that is not verified counts both at once). Returns the ``(row, profiles)`` of every point and the
-    time [s] at which the last weighted chain ended.
+    (all of them: the levels span their front); ``worn_of()`` the worn rails' :class:`PeakPressure` (cached: it
+    is first asked for once the first chains run; only the verifications need it). A free worker takes a ready
+    chain before a ready verification. ``progress(n, total)``: ``total`` steps, one per solved and one per
+    verified point (a point that is not verified counts both at once). Returns the ``(row, profiles)`` of every
+    point and the time [s] at which the last weighted chain ended.
     """
     ready: list[tuple] = [("chain", g, None, "weighted") for g in weighted]
     # the table's order: the weighted chains', then the ε chains' points (the rows arrive as the tasks end)
@@ -455,7 +456,7 @@ def _pipeline(
     running: dict = {}
     done_rows: list[tuple[dict, dict | None]] = []
     weighted_results: list[tuple[dict, NLPResult | None]] = []
-    left, worn, told, solved = len(weighted), None, 0, 0
+    left, told, solved = len(weighted), 0, 0
     t0, t_weighted = time.perf_counter(), 0.0
     progress(0, total)
     while ready or running:
@@ -465,11 +466,9 @@ def _pipeline(
             if task[0] == "chain":
                 fut = executor.submit(solve_chain, path, task[1], task[2], priority=CHAIN_PRIORITY)
             else:
-                worn = worn if worn is not None else worn_of()
-                fut = executor.submit(verify_point, path, task[1], task[2], worn, priority=VERIFY_PRIORITY)
+                fut = executor.submit(verify_point, path, task[1], task[2], worn_of(), priority=VERIFY_PRIORITY)
             running[fut] = task
-        if worn is None:
-            worn = worn_of()
+        worn_of()  # found while the first chains run (cached)
         done = executor.wait(running, PROGRESS_POLL_S)
         told += executor.drain(progress, total)
         for fut in done:
@@ -523,8 +522,6 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
     progress = progress or (lambda *_: None)
     path = str(Path(lp.path).resolve())
     n_chains = max(workers, 1)
-    goal, own, original, t_own = None, None, None, 0.0
-    points: list[SweepPoint] = []
     if scheduler:
         executor = DaskCluster(scheduler)
     elif workers > 1:
@@ -539,13 +536,8 @@ def run_pareto(lp: LoadedProblem, workers: int | None = None, scheduler: str | N
         points = sweep_points(lp, goal)
         n_eps = 2 * cfg.epsilon_points
         total = 2 * (len(points) + n_eps)
-        worn_box: list[PeakPressure] = []
-
-        def worn_of() -> PeakPressure:
-            # the reference of every point's stress goal, found once (the verifications receive it)
-            if not worn_box:
-                worn_box.append(peak_pressure(original, lp.problem.verify.load, lp.problem.design.y_end))
-            return worn_box[0]
+        # the reference of every point's stress goal, found once (the verifications receive it)
+        worn_of = cache(lambda: peak_pressure(original, lp.problem.verify.load, lp.problem.design.y_end))
 
         def epsilon_of(results):
             return epsilon_chains(lp, results, n_chains, goal)
@@ -570,17 +562,17 @@ def _own_design(lp: LoadedProblem):
     is taken (the verification still decides every goal). Without goal constraints: ``(None, None, table)``.
     """
     from rpo.contact.sweep import contact_sweep
-
-    if not lp.problem.optimize.pareto.goal_constraints:
-        return None, None, contact_sweep(lp.pair(), lp.sweep())
     from rpo.problem.run import solve
 
-    try:
-        own_run = solve(lp, progress=lambda *_: None, loaded=False)
-    except SolveError:
-        return goal_epsilon(lp, 0.0), None, contact_sweep(lp.pair(), lp.sweep())
-    own = own_run.summary["rrd_error_pct"]
-    return goal_epsilon(lp, own), own, own_run.original
+    goal = None
+    if lp.problem.optimize.pareto.goal_constraints:
+        try:
+            own_run = solve(lp, progress=lambda *_: None, loaded=False)
+            own = own_run.summary["rrd_error_pct"]
+            return goal_epsilon(lp, own), own, own_run.original
+        except SolveError:
+            goal = goal_epsilon(lp, 0.0)
+    return goal, None, contact_sweep(lp.pair(), lp.sweep())
 
 
 def _summarise(

@@ -123,16 +123,16 @@ def test_the_front_figures_are_written_without_the_constant_objective(tmp_path):
 class _Report:
     """A stand-in for the knee's BEM design report: every goal met except those listed per point id."""
 
-    def __init__(self, unmet: dict[str, list[str]]):
-        self.unmet, self.calls = unmet, []
+    def __init__(self, unmet: dict[str, list[str]], loaded: dict[str, float] | None = None):
+        self.unmet, self.loaded, self.calls = unmet, loaded or {}, []
 
-    def __call__(self, run, lp, pid):
-        from types import SimpleNamespace
-
+    def __call__(self, lp, pid, y_end, factor, chosen, out):
         self.calls.append(pid)
+        if out is not None:
+            out.mkdir(parents=True)
+            (out / "summary.json").write_text(pid)
         goals = {g: {"met": g not in self.unmet.get(pid, [])} for g in ("rrd_error_pct", "no_conformal_patch")}
-        summary = {"goals": goals, "loaded_bem": {"rrd_error_pct_loaded": {"83356.5": 2.0}}}
-        return SimpleNamespace(summary=summary), lp
+        return {"goals": goals, "loaded_bem": {"rrd_error_pct_loaded": {"83356.5": self.loaded.get(pid, 2.0)}}}
 
 
 def test_a_knee_the_bem_rejects_is_replaced_by_the_next_and_its_row_recounted():
@@ -156,11 +156,61 @@ def test_a_knee_the_bem_rejects_is_replaced_by_the_next_and_its_row_recounted():
         "confirmed": second,
         "rejected": {first: ["no_conformal_patch"]},
         "y_w_step_mm": 1.0,
+        "rrd_error_loaded_bound_pct": None,
     }
     assert s["goals_met"] == run.summary["goals_met"] - 1 and s["usable"] == run.summary["usable"] - 1
-    assert s["knee_row"]["id"] == second and out.knee_report is not None
+    assert s["knee_row"]["id"] == second and out.knee_report is None  # no folder given: nothing written
     # confirmed once: a second call does not check again
     assert confirm_knee(out, lp, progress=lambda *_: None, report=report) is out and len(report.calls) == 2
+
+
+def test_a_knee_above_the_loaded_bound_is_passed_over_but_keeps_its_goals():
+    from dataclasses import replace
+
+    from rpo.problem.front import KNEE_BOUND, confirm_knee
+
+    run = _summarise(_rows(9))
+    first = run.knee
+    lp = load_problem(ROOT / "problems" / "lma_cn60_worn.yaml")
+    pareto = lp.problem.optimize.pareto.model_copy(update={"knee_rrd_error_loaded_pct": 2.0})
+    optimize = lp.problem.optimize.model_copy(update={"pareto": pareto})
+    lp = replace(lp, problem=lp.problem.model_copy(update={"optimize": optimize}))
+    # the first candidate meets every goal but holds its RRD at the service load to 2.08 %: above the bound
+    report = _Report({}, loaded={first: 2.08, **{pid: 1.96 for pid in run.table.id if pid != first}})
+    out = confirm_knee(run, lp, progress=lambda *_: None, report=report)
+    mask = run.table.usable.to_numpy(bool) & (run.table.id != first).to_numpy()
+    second = run.front.ids[run.front.knee(mask)[0]]
+    assert report.calls == [first, second] and out.knee == second
+    s = out.summary
+    assert s["knee_bem"]["rejected"] == {first: [KNEE_BOUND]} and s["knee_bem"]["confirmed"] == second
+    assert s["knee_bem"]["rrd_error_loaded_bound_pct"] == 2.0
+    # passed over, not failed: its row still meets every goal, and the counts stay
+    row = out.table.set_index("id").loc[first]
+    assert row.goals_met and row.usable and row.rrd_error_loaded_bem_pct == 2.08
+    assert s["goals_met"] == run.summary["goals_met"] and s["usable"] == run.summary["usable"]
+    assert out.table.set_index("id").loc[second].rrd_error_loaded_bem_pct == 1.96
+    # the points no candidate check reached have no BEM figure
+    assert out.table.rrd_error_loaded_bem_pct.isna().sum() == len(out.table) - 2
+
+
+def test_candidates_checked_in_batches_give_the_serial_outcome(tmp_path):
+    from rpo.problem.front import confirm_knee
+
+    run = _summarise(_rows(9))
+    lp = load_problem(ROOT / "problems" / "lma_cn60_worn.yaml")
+    serial = _Report({run.knee: ["no_conformal_patch"]}, loaded={})
+    one = confirm_knee(run, lp, progress=lambda *_: None, report=serial)
+    second = one.knee
+    # three at a time: the first fails, the second passes, the third was computed but is not read
+    batched = _Report({run.knee: ["no_conformal_patch"]}, loaded={})
+    three = confirm_knee(run, lp, progress=lambda *_: None, report=batched, workers=3, folder=tmp_path)
+    assert batched.calls[:2] == serial.calls == [run.knee, second] and len(batched.calls) == 3
+    assert three.knee == second and three.summary["knee_bem"] == one.summary["knee_bem"]
+    assert three.table.rrd_error_loaded_bem_pct.notna().sum() == 2
+    pd.testing.assert_frame_equal(three.table, one.table)
+    # the knee's report is the one kept, the other candidates' are removed
+    assert three.knee_report == tmp_path / "knee" and (tmp_path / "knee" / "summary.json").read_text() == second
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["knee"]
 
 
 def test_when_no_candidate_passes_the_bem_the_first_stays_the_knee_unconfirmed():

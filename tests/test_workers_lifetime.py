@@ -59,6 +59,8 @@ def test_workers_die_when_their_parent_is_killed(tmp_path):
         (["--scheduler", "localhost"], "--scheduler 'localhost': expected [SCHEME://]HOST:PORT"),
         (["--scheduler", "tcp://localhost:99999"], "port 99999 is outside 1-65535"),
         (["--scheduler", "http://localhost:8786"], "unknown scheme 'http'"),
+        (["--load-factors", "0.3,x"], "--load-factors '0.3,x': expected comma-separated numbers"),
+        (["--knee-rrd-error-loaded-pct", "0"], "--knee-rrd-error-loaded-pct: Input should be greater than 0"),
     ],
 )
 def test_pareto_options_are_checked_before_anything_runs(tmp_path, monkeypatch, capsys, argv, says):

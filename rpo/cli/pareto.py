@@ -70,6 +70,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="load compensation factors swept with every design range besides the problem's own, comma-separated "
         "(overrides optimize.pareto.load_factors), e.g. 0.3",
     )
+    c.add_argument(
+        "--knee-rrd-error-loaded-pct",
+        type=float,
+        help="largest RRD error at verify.load the knee may have by the half-space BEM [%%] (overrides "
+        "optimize.pareto.knee_rrd_error_loaded_pct), e.g. 2",
+    )
     c.add_argument("--divisions", type=int, help="simplex divisions per design range (optimize.pareto.divisions)")
     c.add_argument("--epsilon-points", type=int, help="ε levels per term and range (optimize.pareto.epsilon_points)")
     c.set_defaults(run=run)
@@ -97,7 +103,9 @@ def _overridden(lp, a: argparse.Namespace):
     ranges = _numbers(a.design_ranges, "--design-ranges", "comma-separated numbers [mm], e.g. 8,10,12")
     factors = _numbers(a.load_factors, "--load-factors", "comma-separated numbers in [0, 1], e.g. 0.25,0.3")
     try:
-        return with_sweep_settings(lp, ranges, a.divisions, a.epsilon_points, factors)
+        return with_sweep_settings(
+            lp, ranges, a.divisions, a.epsilon_points, factors, knee_rrd_error_loaded_pct=a.knee_rrd_error_loaded_pct
+        )
     except ValidationError as e:
         err = e.errors()[0]
         field = "--" + str(err["loc"][0]).replace("_", "-")
@@ -109,6 +117,7 @@ def _overridden(lp, a: argparse.Namespace):
 def run(a: argparse.Namespace) -> Path:
     """Pareto front of a YAML problem: weighted-sum and ε-constraint sweeps, every point verified."""
     from rpo.problem import load_problem
+    from rpo.problem.front import KNEE_BOUND
     from rpo.problem.sweep import run_pareto_command
     from rpo.problem.workers import ClusterLost
     from rpo.rundir import claim_out
@@ -176,9 +185,23 @@ def run(a: argparse.Namespace) -> Path:
         )
     check = s.get("knee_bem")
     if check:
-        for pid, unmet in check["rejected"].items():
-            print(f"  {pid} meets every goal by Kik-Piotrowski but not by the BEM ({', '.join(unmet)}): not the knee")
+        bound = check.get("rrd_error_loaded_bound_pct")
+        loaded = sweep.table.set_index("id").rrd_error_loaded_bem_pct
+        for pid, reasons in check["rejected"].items():
+            unmet = [r for r in reasons if r != KNEE_BOUND]
+            if unmet:
+                print(
+                    f"  {pid} meets every goal by Kik-Piotrowski but not by the BEM ({', '.join(unmet)}): not the knee"
+                )
+            else:
+                print(
+                    f"  {pid}: RRD error at the service load {loaded[pid]:.2f} % by the BEM, above the knee's bound "
+                    f"of {bound:g} % (optimize.pareto.knee_rrd_error_loaded_pct): not the knee"
+                )
         if check["confirmed"] is None and s["knee_among"] != "front":
-            print(f"  the knee {sweep.knee} is not confirmed by the BEM: no candidate checked meets every goal")
+            print(
+                f"  the knee {sweep.knee} is not confirmed by the BEM: no candidate checked meets every goal"
+                + (f" and the bound of {bound:g} % under load" if bound is not None else "")
+            )
     print(f"  -> {out}")
     return out

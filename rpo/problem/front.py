@@ -3,6 +3,7 @@ published folder (pareto.csv, profiles, figures, summary.json, the knee's report
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -23,6 +24,7 @@ from rpo.problem.peak_pressure import PeakPressure
 from rpo.problem.population_run import PARETO_COLUMNS as POPULATION_COLUMNS
 from rpo.problem.population_run import POPULATION_OBJECTIVE, POPULATION_RESOLUTION, with_fleet
 from rpo.problem.sweep_log import into_log
+from rpo.problem.workers import InProcess, LocalProcesses
 
 __all__ = [
     "ParetoRun",
@@ -30,6 +32,7 @@ __all__ = [
     "OBJECTIVES",
     "FRONT",
     "SKIPPED",
+    "KNEE_BOUND",
     "front_objectives",
     "front_statistics",
     "merged_into",
@@ -65,6 +68,7 @@ PARETO_COLUMNS = (
     "verified_rrd_error_pct",
     "verified_rrd_error_design_pct",
     "verified_rrd_error_loaded_pct",
+    "rrd_error_loaded_bem_pct",
     "verified_conicity_3mm",
     "conicity_distance",
     "verified_p_max_mpa",
@@ -121,6 +125,8 @@ MERGE_F_RTOL = 1e-4
 MERGE_X_ATOL = 1e-3
 #: y_w step of the knee's loaded check by the BEM [mm] (1 mm: 25 positions a rail on ±12 mm, about a minute)
 KNEE_BEM_STEP = 1.0
+#: the reason a knee candidate is passed over for its RRD error under load (``knee_bem.rejected``)
+KNEE_BOUND = "knee_rrd_error_loaded_pct"
 #: NLP vs verification: RRD error [percentage points] and conicity [-] beyond which a point is flagged
 RRD_TOLERANCE_PCT = 1.0
 CONICITY_TOLERANCE = 0.005
@@ -141,9 +147,9 @@ class ParetoRun:
     profiles: dict[str, dict[str, pd.DataFrame]]
     chosen: dict[str, tuple]
     summary: dict
-    #: the knee's design run with its loaded goals judged by the BEM, and the problem at its range
-    #: (:func:`confirm_knee`; None before)
-    knee_report: tuple | None = None
+    #: the folder of the knee's design report, its loaded goals judged by the BEM (:func:`confirm_knee` with a
+    #: folder; None before)
+    knee_report: Path | None = None
 
 
 def summarise(
@@ -331,87 +337,152 @@ def check_goals(run: ParetoRun) -> None:
         raise SolveError("pareto", "no sweep point reached a verified design; see pareto.csv for each status")
 
 
-def _bem_report(run: ParetoRun, lp: LoadedProblem, pid: str) -> tuple:
-    """The full ``rpo design`` run of point ``pid`` at its design range, its loaded goals judged by the BEM
-    (every :data:`KNEE_BEM_STEP` mm); returns ``(DesignRun, LoadedProblem)``."""
-    from rpo.problem.run import solve
+def _bem_report(lp: LoadedProblem, pid: str, y_end: float, factor: float, chosen, out: Path | None) -> dict:
+    """The full ``rpo design`` run of point ``pid`` at its design range ``y_end`` [mm] and load compensation
+    ``factor`` [-] (NaN: the problem's), its loaded goals judged by the BEM (every :data:`KNEE_BEM_STEP` mm);
+    ``chosen`` is the point's design choice from the sweep (or None).  Writes the run's files into the new folder
+    ``out`` (when given; the design itself holds CasADi expressions and stays in the process) and returns its
+    summary."""
+    from rpo.problem.run import solve, write
 
-    row = run.table.set_index("id").loc[pid]
-    y_end, factor = float(row.design_range_mm), float(row.load_compensation_factor)
     knee_lp = at_case(lp, y_end if np.isfinite(y_end) else None, factor if np.isfinite(factor) else None)
     verify = knee_lp.problem.verify.model_copy(update={"loaded_bem_step": KNEE_BEM_STEP})
     knee_lp = replace(knee_lp, problem=knee_lp.problem.model_copy(update={"verify": verify}))
     with into_log(f"knee report {pid}"):
-        design = solve(knee_lp, progress=lambda *_: None, chosen=run.chosen.get(pid))
-    return design, knee_lp
+        design = solve(knee_lp, progress=lambda *_: None, chosen=chosen)
+        if out is not None:
+            out.mkdir(parents=True)
+            write(design, knee_lp, out)
+    return design.summary
 
 
-def confirm_knee(run: ParetoRun, lp: LoadedProblem, progress=print, report=_bem_report) -> ParetoRun:
+def _next_candidates(run: ParetoRun, mask: np.ndarray, k: int) -> list[str]:
+    """The next ``k`` knees of the non-dominated designs in ``mask``, each the knee of the set without the ones
+    before it: the candidates a serial confirmation would check if each were passed over."""
+    nd, out = run.front.nondominated(), []
+    mask = mask.copy()
+    while len(out) < k and (nd & mask).any():
+        pid = run.front.ids[run.front.knee(mask)[0]]
+        out.append(pid)
+        mask &= np.asarray(run.front.ids) != pid
+    return out
+
+
+def confirm_knee(
+    run: ParetoRun,
+    lp: LoadedProblem,
+    progress=print,
+    report=_bem_report,
+    workers: int = 1,
+    folder: Path | None = None,
+) -> ParetoRun:
     """The knee confirmed by the BEM: its full design report with the loaded goals judged by the half-space BEM.
 
     A knee chosen among the designs meeting every goal (by Kik-Piotrowski, as the whole front is judged) that
     misses a goal by the BEM is not one: its row is marked (``goals_met`` false, ``goals_unmet`` naming the goal
     and the model), the counts are recounted, and the next knee of the same set is checked, up to
-    ``optimize.pareto.knee_candidates`` designs.  When none passes, the first stays the knee and the summary says
-    so (``knee_bem.confirmed`` null).  The front's goals are judged by Kik-Piotrowski (a BEM check costs 20-60 s a
+    ``optimize.pareto.knee_candidates`` designs.  With ``optimize.pareto.knee_rrd_error_loaded_pct`` a candidate
+    whose RRD error at ``verify.load`` by the BEM is above that bound is passed over too (it still meets the
+    problem's goals: its row keeps them).  Every candidate's BEM figure is in the column
+    ``rrd_error_loaded_bem_pct``.  When none passes, the first stays the knee and the summary says so
+    (``knee_bem.confirmed`` null).  The front's goals are judged by Kik-Piotrowski (a BEM check costs 20-60 s a
     design); the BEM can find a conformal patch KP does not (the flagship's ±10 mm start design at 83.4 kN: the
     widest patch 1.28 x its Hertz width by the BEM, 1.19 x by KP, limit 1.25 x).
-    ``report(run, lp, id) -> (DesignRun, LoadedProblem)`` makes the report.
+
+    ``workers`` candidates are checked at once on local processes, the next ones in the order a serial check
+    would take them; a candidate after the first accepted one is dropped unread, so the outcome is the serial
+    one.  ``report(lp, id, y_end, factor, chosen, out) -> summary`` makes a report (another than the default runs
+    in this process, in the same batches).  With ``folder`` each candidate's report is written into
+    ``folder/knee_candidates/<id>``; the knee's is then moved to ``folder/knee`` (``knee_report``), the others
+    removed.
     """
-    if run.knee is None or run.knee_report is not None:
+    if run.knee is None or "knee_bem" in run.summary:
         return run
     table = run.table.copy()
     table["goals_unmet"] = table.goals_unmet.astype(object)
+    spec = lp.problem.optimize.pareto
+    bound = spec.knee_rrd_error_loaded_pct
+    load_key = f"{float(lp.problem.verify.load):g}"
     nd = run.front.nondominated()
     among = run.summary["knee_among"]
     filtered = among in ("usable", "goals_met")
+    passed_over = np.zeros(len(table), bool)
     rejected: dict[str, list[str]] = {}
     first = accepted = None
-    knee = run.knee
-    for _ in range(lp.problem.optimize.pareto.knee_candidates):
-        progress(f"  knee candidate {knee}: loaded goals by the half-space BEM ...")
-        design, knee_lp = report(run, lp, knee)
-        first = first or (knee, design, knee_lp)
-        unmet = [k for k, g in design.summary["goals"].items() if not g["met"]]
-        if not unmet:
-            accepted = knee
-            break
-        if not filtered:  # a knee of the whole front meets no goal set: nothing to confirm
-            break
-        rejected[knee] = unmet
-        row = table.id == knee
-        table.loc[row, "goals_met"] = False
-        table.loc[row, "usable"] = False
-        table.loc[row, "goals_unmet"] = " ".join(f"{k}(BEM)" for k in unmet)
-        mask = table[among].astype("boolean").fillna(False).to_numpy(bool)
-        if not (nd & mask).any():
-            break
-        knee = run.front.ids[run.front.knee(mask)[0]]
-    if accepted is None:
-        knee, design, knee_lp = first
+    rows = table.set_index("id")
+    left = spec.knee_candidates
+    workers = max(workers, 1)
+    in_among = table[among].astype("boolean").fillna(False).to_numpy(bool) if filtered else None
+    batch = _next_candidates(run, in_among, min(workers, left)) if filtered else [run.knee]
+    local = workers > 1 and filtered and report is _bem_report  # a stand-in report runs here, in batches too
+    with LocalProcesses(workers) if local else InProcess(lambda *_: None, 0) as pool:
+        while batch and accepted is None:
+            progress(f"  knee candidates {', '.join(batch)}: loaded goals by the half-space BEM ...")
+            futures = [
+                pool.submit(
+                    report,
+                    lp,
+                    pid,
+                    float(rows.loc[pid, "design_range_mm"]),
+                    float(rows.loc[pid, "load_compensation_factor"]),
+                    run.chosen.get(pid),
+                    None if folder is None else folder / "knee_candidates" / pid,
+                )
+                for pid in batch
+            ]
+            left -= len(batch)
+            for pid, fut in zip(batch, futures, strict=True):
+                report_summary = fut.result()
+                first = first or (pid, report_summary)
+                row = (table.id == pid).to_numpy()
+                loaded = float(report_summary["loaded_bem"]["rrd_error_pct_loaded"][load_key])
+                table.loc[row, "rrd_error_loaded_bem_pct"] = loaded
+                unmet = [k for k, g in report_summary["goals"].items() if not g["met"]]
+                over = bound is not None and not loaded <= bound
+                if not unmet and not over:
+                    accepted = (pid, report_summary)
+                    break
+                if not filtered:  # a knee of the whole front meets no goal set: nothing to confirm
+                    batch = []
+                    break
+                rejected[pid] = unmet + ([KNEE_BOUND] if over else [])
+                passed_over |= row
+                if unmet:
+                    table.loc[row, "goals_met"] = False
+                    table.loc[row, "usable"] = False
+                    table.loc[row, "goals_unmet"] = " ".join(f"{k}(BEM)" for k in unmet)
+            else:
+                mask = table[among].astype("boolean").fillna(False).to_numpy(bool) & ~passed_over
+                batch = _next_candidates(run, mask, min(workers, left))
+    knee, knee_summary = accepted or first
+    knee_report = None
+    if folder is not None:
+        knee_report = folder / "knee"
+        (folder / "knee_candidates" / knee).rename(knee_report)
+        shutil.rmtree(folder / "knee_candidates")
     meets = table.goals_met.astype("boolean").fillna(False).to_numpy(bool)
     usable = table.usable.astype("boolean").fillna(False).to_numpy(bool)
     summary = {**run.summary, **_goal_counts(meets, usable, nd), "knee": knee}
     summary["knee_row"] = {k: _plain(v) for k, v in table[table.id == knee].iloc[0].items()}
     summary["knee_bem"] = {
-        "checked": [*rejected, *([accepted] if accepted else [])],
-        "confirmed": accepted,
+        "checked": [*rejected, *([knee] if accepted else [])],
+        "confirmed": knee if accepted else None,
         "rejected": rejected,
         "y_w_step_mm": KNEE_BEM_STEP,
+        "rrd_error_loaded_bound_pct": bound,
     }
-    summary["knee_goals"] = design.summary["goals"]
-    summary["knee_rrd_error_loaded_bem_pct"] = design.summary["loaded_bem"]["rrd_error_pct_loaded"]
-    return replace(run, table=table, knee=knee, summary=summary, knee_report=(design, knee_lp))
+    summary["knee_goals"] = knee_summary["goals"]
+    summary["knee_rrd_error_loaded_bem_pct"] = knee_summary["loaded_bem"]["rrd_error_pct_loaded"]
+    return replace(run, table=table, knee=knee, summary=summary, knee_report=knee_report)
 
 
 def write_pareto(run: ParetoRun, lp: LoadedProblem, folder: Path, progress=print) -> ParetoRun:
     """pareto.csv, profiles/, resolved.yaml, summary.json, the front figures and the knee design's report (the
     knee confirmed by the BEM first, :func:`confirm_knee`); returns the run as written."""
     from rpo import plotting
-    from rpo.problem.run import write
     from rpo.rundir import versions, write_json
 
-    run = confirm_knee(run, lp, progress)
+    run = confirm_knee(run, lp, progress, workers=int(run.summary.get("workers") or 1), folder=folder)
     run.table.to_csv(folder / "pareto.csv", index=False, float_format="%.6g")
     (folder / "profiles").mkdir()
     for pid, sides in run.profiles.items():
@@ -437,9 +508,6 @@ def write_pareto(run: ParetoRun, lp: LoadedProblem, folder: Path, progress=print
         folder / "pareto_parallel.png",
     )
     if run.knee_report is not None:
-        progress(f"  knee design {run.knee}: full report in knee/ ...")
-        design, knee_lp = run.knee_report
-        (folder / "knee").mkdir()
-        write(design, knee_lp, folder / "knee")
+        progress(f"  knee design {run.knee}: full report in knee/")
     write_json(folder / "summary.json", {**run.summary, "versions": versions()})
     return run

@@ -686,10 +686,19 @@ class ParetoSpec(Strict):
         Field(
             ge=1,
             le=20,
-            description="knee candidates whose loaded goals the half-space BEM judges at most, in knee order "
-            "(20-60 s each on the flagship)",
+            description="knee candidates whose loaded goals the half-space BEM judges at most, in knee order, "
+            "optimize.pareto.workers at a time (20-60 s each on the flagship)",
         ),
-    ] = 6
+    ] = 8
+    knee_rrd_error_loaded_pct: Annotated[
+        float | None,
+        Field(
+            gt=0,
+            le=100,
+            description="largest RRD error at verify.load the knee may have by the half-space BEM [%]: a knee "
+            "candidate above it is passed over for the next (default: the problem's goals only)",
+        ),
+    ] = None
     load_factors: Annotated[
         list[Annotated[float, Field(ge=0, le=1)]] | None,
         Field(

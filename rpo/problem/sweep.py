@@ -699,6 +699,7 @@ def with_sweep_settings(
     divisions: int | None = None,
     epsilon_points: int | None = None,
     load_factors: list[float] | None = None,
+    knee_rrd_error_loaded_pct: float | None = None,
 ) -> LoadedProblem:
     """``lp`` with the given ``optimize.pareto`` settings replaced (``None`` keeps the problem's).
 
@@ -717,6 +718,7 @@ def with_sweep_settings(
         "divisions": divisions,
         "epsilon_points": epsilon_points,
         "load_factors": load_factors,
+        "knee_rrd_error_loaded_pct": knee_rrd_error_loaded_pct,
     }
     cfg.update({k: v for k, v in given.items() if v is not None})
     spec = ParetoSpec(**cfg)

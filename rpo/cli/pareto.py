@@ -117,6 +117,7 @@ def _overridden(lp, a: argparse.Namespace):
 def run(a: argparse.Namespace) -> Path:
     """Pareto front of a YAML problem: weighted-sum and ε-constraint sweeps, every point verified."""
     from rpo.problem import load_problem
+    from rpo.problem.design_range import design_ranges
     from rpo.problem.front import KNEE_BOUND
     from rpo.problem.sweep import run_pareto_command
     from rpo.problem.workers import ClusterLost
@@ -134,6 +135,11 @@ def run(a: argparse.Namespace) -> Path:
         else f"{a.workers or lp.problem.optimize.pareto.workers} local processes"
     )
     print(f"rpo pareto: {lp.problem.name} ({a.problem}) on {where}")
+    if len(design_ranges(lp)) == 1:
+        print(
+            f"  one design range (±{design_ranges(lp)[0]:g} mm): the front trades the NLP's weights at that range "
+            "only; --design-ranges (optimize.pareto.design_ranges) makes the traverse a decision (docs/pareto.md)"
+        )
     state: dict = {}
 
     def bar(done: int, total: int) -> None:

@@ -155,6 +155,7 @@ def test_a_knee_the_bem_rejects_is_replaced_by_the_next_and_its_row_recounted():
         "checked": [first, second],
         "confirmed": second,
         "rejected": {first: ["no_conformal_patch"]},
+        "unmet": {},
         "y_w_step_mm": 1.0,
         "rrd_error_loaded_bound_pct": None,
     }
@@ -213,6 +214,69 @@ def test_candidates_checked_in_batches_give_the_serial_outcome(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["knee"]
 
 
+#: which points the stand-in report of the worker processes fails (set before the pool forks: the workers read it)
+_FAILING: dict[str, list[str]] = {}
+
+
+def _worker_report(lp, pid, y_end, factor, chosen, out):
+    """A module-level stand-in of the knee's BEM report (it runs in a worker process): writes its folder."""
+    if _FAILING.get(pid) == ["raise"]:
+        raise RuntimeError(f"report of {pid} failed")
+    out.mkdir(parents=True)
+    (out / "summary.json").write_text(pid)
+    goals = {"no_conformal_patch": {"met": "no_conformal_patch" not in _FAILING.get(pid, [])}}
+    return {"goals": goals, "loaded_bem": {"rrd_error_pct_loaded": {"83356.5": 1.5}}}
+
+
+def test_candidates_on_worker_processes_spend_the_budget_in_batches(tmp_path, monkeypatch):
+    from rpo.problem import front
+
+    monkeypatch.setattr(front, "_bem_report", _worker_report)  # the default report: checked on local processes
+    run = _summarise(_rows(12))
+    lp = load_problem(ROOT / "problems" / "lma_cn60_worn.yaml")
+    _FAILING.clear()
+    _FAILING.update({pid: ["no_conformal_patch"] for pid in run.table.id})
+    out = front.confirm_knee(run, lp, progress=lambda *_: None, report=_worker_report, workers=3, folder=tmp_path)
+    check = out.summary["knee_bem"]
+    # 8 candidates in batches of 3, 3 and 2, in the serial order; none passes: the first stays, unconfirmed
+    serial = front.confirm_knee(run, lp, progress=lambda *_: None, report=_Report(dict(_FAILING)))
+    assert check["checked"] == serial.summary["knee_bem"]["checked"] and len(check["checked"]) == 8
+    assert check["confirmed"] is None and out.knee == run.knee
+    assert (tmp_path / "knee" / "summary.json").read_text() == run.knee
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["knee"]
+
+
+def test_a_failed_check_leaves_no_candidate_report_behind(tmp_path, monkeypatch):
+    from rpo.problem import front
+
+    monkeypatch.setattr(front, "_bem_report", _worker_report)
+    run = _summarise(_rows(12))
+    lp = load_problem(ROOT / "problems" / "lma_cn60_worn.yaml")
+    second = front._next_candidates(run, run.table.usable.to_numpy(bool), 2)[1]
+    _FAILING.clear()
+    _FAILING.update({run.knee: ["no_conformal_patch"], second: ["raise"]})
+    with pytest.raises(RuntimeError, match=f"report of {second} failed"):
+        front.confirm_knee(run, lp, progress=lambda *_: None, report=_worker_report, workers=2, folder=tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_knee_of_the_whole_front_is_checked_but_not_passed_over():
+    from rpo.problem.front import confirm_knee
+
+    results = _rows(9)
+    for r, _ in results:
+        r["goals_met"] = False  # no design meets every goal: the knee is chosen on the whole front
+    run = _summarise(results)
+    assert run.summary["knee_among"] == "front"
+    lp = load_problem(ROOT / "problems" / "lma_cn60_worn.yaml")
+    report = _Report({run.knee: ["no_conformal_patch"]})
+    out = confirm_knee(run, lp, progress=lambda *_: None, report=report, workers=3)
+    check = out.summary["knee_bem"]
+    assert report.calls == [run.knee] and out.knee == run.knee
+    assert check["checked"] == [run.knee] and check["confirmed"] is None and check["rejected"] == {}
+    assert check["unmet"] == {run.knee: ["no_conformal_patch"]}
+
+
 def test_when_no_candidate_passes_the_bem_the_first_stays_the_knee_unconfirmed():
     from rpo.problem.front import confirm_knee
 
@@ -244,3 +308,31 @@ def test_the_summary_keeps_the_own_designs_error_beside_the_filled_in_factor():
     run = summarise(lp, _rows(6), {"f_rrd": 0.1}, 0.815, worn, times, 2, None)
     assert run.summary["own_design_rrd_error_pct"] == 0.815  # not the problem's factor (0.2)
     assert (run.table.load_compensation_factor == 0.2).all()
+
+
+def test_the_command_names_each_candidate_passed_over_and_why():
+    from rpo.cli.pareto import knee_check_lines
+    from rpo.problem.front import KNEE_BOUND
+
+    table = pd.DataFrame({"id": ["a", "b", "c"], "rrd_error_loaded_bem_pct": [2.08, 2.3, 1.96]})
+    check = {"rejected": {"a": [KNEE_BOUND], "b": ["no_conformal_patch", KNEE_BOUND]}, "confirmed": "c", "unmet": {}}
+    check["rrd_error_loaded_bound_pct"] = 2.0
+    lines = knee_check_lines({"knee_bem": check, "knee_among": "usable", "knee": "c"}, table)
+    assert len(lines) == 2
+    assert lines[0] == (
+        "  a: RRD error at the service load 2.08 % by the BEM, above the knee's bound of 2 % "
+        "(optimize.pareto.knee_rrd_error_loaded_pct): not the knee"
+    )
+    assert "not by the BEM (no_conformal_patch); also RRD error at the service load 2.30 %" in lines[1]
+    # none confirmed: said, with the bound
+    check = {**check, "confirmed": None}
+    last = knee_check_lines({"knee_bem": check, "knee_among": "usable", "knee": "a"}, table)[-1]
+    assert last == (
+        "  the knee a is not confirmed by the BEM: no candidate checked meets every goal "
+        "and the bound of 2 % under load"
+    )
+    # the knee of the whole front: checked, not passed over
+    front = {"rejected": {}, "unmet": {"a": ["no_conformal_patch"]}, "confirmed": None}
+    front["rrd_error_loaded_bound_pct"] = None
+    (line,) = knee_check_lines({"knee_bem": front, "knee_among": "front", "knee": "a"}, table)
+    assert "the knee a (no design meets every goal" in line and line.endswith("no_conformal_patch")

@@ -117,8 +117,7 @@ def _overridden(lp, a: argparse.Namespace):
 def run(a: argparse.Namespace) -> Path:
     """Pareto front of a YAML problem: weighted-sum and ε-constraint sweeps, every point verified."""
     from rpo.problem import load_problem
-    from rpo.problem.design_range import design_ranges
-    from rpo.problem.front import KNEE_BOUND
+    from rpo.problem.design_range import design_cases, design_ranges
     from rpo.problem.sweep import run_pareto_command
     from rpo.problem.workers import ClusterLost
     from rpo.rundir import claim_out
@@ -135,10 +134,11 @@ def run(a: argparse.Namespace) -> Path:
         else f"{a.workers or lp.problem.optimize.pareto.workers} local processes"
     )
     print(f"rpo pareto: {lp.problem.name} ({a.problem}) on {where}")
-    if len(design_ranges(lp)) == 1:
+    if len(design_cases(lp)) == 1:
         print(
-            f"  one design range (±{design_ranges(lp)[0]:g} mm): the front trades the NLP's weights at that range "
-            "only; --design-ranges (optimize.pareto.design_ranges) makes the traverse a decision (docs/pareto.md)"
+            f"  one design range (±{design_ranges(lp)[0]:g} mm) and one load factor: the front is that design's NLP "
+            "sweep only; --design-ranges (optimize.pareto.design_ranges) makes the traverse a decision "
+            "(docs/pareto.md)"
         )
     state: dict = {}
 
@@ -189,25 +189,47 @@ def run(a: argparse.Namespace) -> Path:
             "  knee, loaded RRD error by the BEM: "
             + ", ".join(f"{float(q) / 1e3:.1f} kN {v:.2f} %" for q, v in bem.items())
         )
-    check = s.get("knee_bem")
-    if check:
-        bound = check.get("rrd_error_loaded_bound_pct")
-        loaded = sweep.table.set_index("id").rrd_error_loaded_bem_pct
-        for pid, reasons in check["rejected"].items():
-            unmet = [r for r in reasons if r != KNEE_BOUND]
-            if unmet:
-                print(
-                    f"  {pid} meets every goal by Kik-Piotrowski but not by the BEM ({', '.join(unmet)}): not the knee"
-                )
-            else:
-                print(
-                    f"  {pid}: RRD error at the service load {loaded[pid]:.2f} % by the BEM, above the knee's bound "
-                    f"of {bound:g} % (optimize.pareto.knee_rrd_error_loaded_pct): not the knee"
-                )
-        if check["confirmed"] is None and s["knee_among"] != "front":
-            print(
-                f"  the knee {sweep.knee} is not confirmed by the BEM: no candidate checked meets every goal"
-                + (f" and the bound of {bound:g} % under load" if bound is not None else "")
-            )
+    for line in knee_check_lines(s, sweep.table):
+        print(line)
     print(f"  -> {out}")
     return out
+
+
+def knee_check_lines(summary: dict, table) -> list[str]:
+    """What the knee's confirmation by the BEM (``summary["knee_bem"]``) found, a line per candidate passed over
+    (its goals missed by the BEM, its RRD error above the knee's bound under load), and when none was confirmed."""
+    from rpo.problem.front import KNEE_BOUND
+
+    check = summary.get("knee_bem")
+    if not check:
+        return []
+    bound = check.get("rrd_error_loaded_bound_pct")
+    loaded = table.set_index("id").rrd_error_loaded_bem_pct
+    lines = []
+    for pid, reasons in check["rejected"].items():
+        unmet = [r for r in reasons if r != KNEE_BOUND]
+        above = (
+            f"RRD error at the service load {loaded[pid]:.2f} % by the BEM, above the knee's bound of {bound:g} % "
+            "(optimize.pareto.knee_rrd_error_loaded_pct)"
+            if KNEE_BOUND in reasons
+            else ""
+        )
+        if unmet:
+            also = f"; also {above}" if above else ""
+            lines.append(
+                f"  {pid} meets every goal by Kik-Piotrowski but not by the BEM ({', '.join(unmet)}){also}: "
+                "not the knee"
+            )
+        else:
+            lines.append(f"  {pid}: {above}: not the knee")
+    for pid, reasons in check.get("unmet", {}).items():
+        lines.append(
+            f"  the knee {pid} (no design meets every goal: chosen on the whole front) misses by the BEM: "
+            + ", ".join("the bound under load" if r == KNEE_BOUND else r for r in reasons)
+        )
+    if check["confirmed"] is None and summary["knee_among"] != "front":
+        lines.append(
+            f"  the knee {summary['knee']} is not confirmed by the BEM: no candidate checked meets every goal"
+            + (f" and the bound of {bound:g} % under load" if bound is not None else "")
+        )
+    return lines

@@ -482,9 +482,9 @@ def summarise(
     """Combine passages and critical speeds into the ``summary.json`` of a verdict.
 
     ``routes[route][rail][metric]`` is ``{old, new, old_range, new_range, ratio, ratio_range, seeds}`` (seed
-    means, their ranges, the new/old ratio of the means and the range of the per-seed ratios).  Passages at ``half_spacing`` (if
-    any) only enter ``convergence``: per route, rail and criterion the ratio at the two spacings on the seeds
-    run at both, and its change [%].
+    means, their ranges, the new/old ratio of the means and the range of the per-seed ratios).  Passages at
+    ``half_spacing`` (if any) only enter ``convergence``: per route, rail and criterion the ratio at the two
+    spacings on the seeds run at both, and its change [%].
     """
     main = [r for r in results if r.passage.case.spacing == default_spacing]
     fine = [r for r in results if half_spacing is not None and r.passage.case.spacing == half_spacing]

@@ -394,7 +394,7 @@ def confirm_knee(
     one.  ``report(lp, id, y_end, factor, chosen, out) -> summary`` makes a report (another than the default runs
     in this process, in the same batches).  With ``folder`` each candidate's report is written into
     ``folder/knee_candidates/<id>``; the knee's is then moved to ``folder/knee`` (``knee_report``), the others
-    removed.
+    removed (also when a check fails).  A candidate computed beside an accepted one is waited for and dropped.
     """
     if run.knee is None or "knee_bem" in run.summary:
         return run
@@ -415,45 +415,50 @@ def confirm_knee(
     in_among = table[among].astype("boolean").fillna(False).to_numpy(bool) if filtered else None
     batch = _next_candidates(run, in_among, min(workers, left)) if filtered else [run.knee]
     local = workers > 1 and filtered and report is _bem_report  # a stand-in report runs here, in batches too
-    with LocalProcesses(workers) if local else InProcess(lambda *_: None, 0) as pool:
-        while batch and accepted is None:
-            progress(f"  knee candidates {', '.join(batch)}: loaded goals by the half-space BEM ...")
-            futures = [
-                pool.submit(
-                    report,
-                    lp,
-                    pid,
-                    float(rows.loc[pid, "design_range_mm"]),
-                    float(rows.loc[pid, "load_compensation_factor"]),
-                    run.chosen.get(pid),
-                    None if folder is None else folder / "knee_candidates" / pid,
-                )
-                for pid in batch
-            ]
-            left -= len(batch)
-            for pid, fut in zip(batch, futures, strict=True):
-                report_summary = fut.result()
-                first = first or (pid, report_summary)
-                row = (table.id == pid).to_numpy()
-                loaded = float(report_summary["loaded_bem"]["rrd_error_pct_loaded"][load_key])
-                table.loc[row, "rrd_error_loaded_bem_pct"] = loaded
-                unmet = [k for k, g in report_summary["goals"].items() if not g["met"]]
-                over = bound is not None and not loaded <= bound
-                if not unmet and not over:
-                    accepted = (pid, report_summary)
-                    break
-                if not filtered:  # a knee of the whole front meets no goal set: nothing to confirm
-                    batch = []
-                    break
-                rejected[pid] = unmet + ([KNEE_BOUND] if over else [])
-                passed_over |= row
-                if unmet:
-                    table.loc[row, "goals_met"] = False
-                    table.loc[row, "usable"] = False
-                    table.loc[row, "goals_unmet"] = " ".join(f"{k}(BEM)" for k in unmet)
-            else:
-                mask = table[among].astype("boolean").fillna(False).to_numpy(bool) & ~passed_over
-                batch = _next_candidates(run, mask, min(workers, left))
+    try:
+        with LocalProcesses(workers) if local else InProcess(lambda *_: None, 0) as pool:
+            while batch and accepted is None:
+                progress(f"  knee candidates {', '.join(batch)}: loaded goals by the half-space BEM ...")
+                futures = [
+                    pool.submit(
+                        report,
+                        lp,
+                        pid,
+                        float(rows.loc[pid, "design_range_mm"]),
+                        float(rows.loc[pid, "load_compensation_factor"]),
+                        run.chosen.get(pid),
+                        None if folder is None else folder / "knee_candidates" / pid,
+                    )
+                    for pid in batch
+                ]
+                left -= len(batch)
+                for pid, fut in zip(batch, futures, strict=True):
+                    report_summary = fut.result()
+                    first = first or (pid, report_summary)
+                    row = (table.id == pid).to_numpy()
+                    loaded = float(report_summary["loaded_bem"]["rrd_error_pct_loaded"][load_key])
+                    table.loc[row, "rrd_error_loaded_bem_pct"] = loaded
+                    unmet = [k for k, g in report_summary["goals"].items() if not g["met"]]
+                    over = bound is not None and not loaded <= bound
+                    if not unmet and not over:
+                        accepted = (pid, report_summary)
+                        break
+                    rejected[pid] = unmet + ([KNEE_BOUND] if over else [])
+                    if not filtered:  # a knee of the whole front meets no goal set: it stays, unconfirmed
+                        batch = []
+                        break
+                    passed_over |= row
+                    if unmet:
+                        table.loc[row, "goals_met"] = False
+                        table.loc[row, "usable"] = False
+                        table.loc[row, "goals_unmet"] = " ".join(f"{k}(BEM)" for k in unmet)
+                else:
+                    mask = table[among].astype("boolean").fillna(False).to_numpy(bool) & ~passed_over
+                    batch = _next_candidates(run, mask, min(workers, left))
+    except BaseException:
+        if folder is not None:  # no report of a check that did not end is left in the run's folder
+            shutil.rmtree(folder / "knee_candidates", ignore_errors=True)
+        raise
     knee, knee_summary = accepted or first
     knee_report = None
     if folder is not None:
@@ -467,7 +472,9 @@ def confirm_knee(
     summary["knee_bem"] = {
         "checked": [*rejected, *([knee] if accepted else [])],
         "confirmed": knee if accepted else None,
-        "rejected": rejected,
+        # the knee of the whole front (no design meets every goal) is checked but never passed over
+        "rejected": rejected if filtered else {},
+        "unmet": {} if filtered or accepted else rejected,
         "y_w_step_mm": KNEE_BEM_STEP,
         "rrd_error_loaded_bound_pct": bound,
     }

@@ -18,6 +18,11 @@ from rpo.errors import StressError
 
 #: smallest minor/major semi-axis ratio solved for (A/B = 1e-12 or so); beyond it the contact is a line
 _K_MIN = 1.0e-7
+#: iteration cap of the eccentricity root (Illinois converges in about 10-40 from the whole bracket)
+_ILLINOIS_ITERATIONS = 200
+#: the first bracket around the classical estimate log k = -(2/3) log(B/A), which overestimates k as B/A grows
+#: (by 0.03 in log k at B/A = 10, 1.1 at 5e5): this times (1 + log B/A) below it, a quarter of that above
+_BRACKET = 0.1
 
 
 @dataclass(frozen=True)
@@ -133,21 +138,54 @@ def ellipse_ratio(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     ``e^2 = 1 - k^2`` written with Carlson's symmetric integrals
     (``K = R_F``, ``K - E = e^2 R_D / 3``) so that it has no cancellation
     near the circle.  The right-hand side decreases monotonically from
-    ``+inf`` (k -> 0) to 1 (k = 1); the root is bracketed and found by
-    bisection on ``log k`` to machine precision.
+    ``+inf`` (k -> 0) to 1 (k = 1); the root is bracketed on ``log k`` and found by the Illinois variant of
+    regula falsi (superlinear, the bracket kept) to machine precision in ``log k``.
     """
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
-    ratio = np.maximum(A, B) / np.minimum(A, B)
-    lo = np.full(ratio.shape, np.log(_K_MIN))
-    hi = np.zeros(ratio.shape)
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        k2 = np.exp(2.0 * mid)
-        f = (3.0 * elliprf(0.0, k2, 1.0) / elliprd(0.0, k2, 1.0) - 1.0) / k2 - ratio
-        lo = np.where(f > 0.0, mid, lo)
-        hi = np.where(f > 0.0, hi, mid)
-    return np.exp(0.5 * (lo + hi))
+    shape = np.broadcast_shapes(A.shape, B.shape)
+    ratio = np.atleast_1d(np.maximum(A, B) / np.minimum(A, B)).ravel()
+
+    def excess(u: np.ndarray, log_target: np.ndarray) -> np.ndarray:
+        # log of the right-hand side against log B/A: nearly linear in log k (the side is ~k^-1.5 for small k),
+        # so that regula falsi converges in a few steps
+        k2 = np.exp(2.0 * u)
+        return np.log((3.0 * elliprf(0.0, k2, 1.0) / elliprd(0.0, k2, 1.0) - 1.0) / k2) - log_target
+
+    # bracket around k = (A/B)^(2/3) (the Hertz ellipse's classical approximation), widened to the whole range
+    # [K_MIN, 1] where it does not hold the root
+    log_ratio = np.log(ratio)
+    guess = -(2.0 / 3.0) * log_ratio
+    width = _BRACKET * (1.0 + log_ratio)
+    lo = np.maximum(guess - width, np.log(_K_MIN))
+    hi = np.minimum(guess + 0.25 * width, 0.0)
+    f_lo, f_hi = excess(lo, log_ratio), excess(hi, log_ratio)  # f decreases: f_lo > 0 >= f_hi around the root
+    wide = ~((f_lo > 0.0) & (f_hi <= 0.0))
+    lo[wide], hi[wide] = np.log(_K_MIN), 0.0
+    f_lo[wide], f_hi[wide] = excess(lo[wide], log_ratio[wide]), excess(hi[wide], log_ratio[wide])
+    root = np.where(f_hi >= 0.0, hi, np.where(wide, lo, guess))  # a circle (ratio 1) is its own root
+    todo = np.flatnonzero((f_hi < 0.0) & (f_lo > 0.0))
+    side = np.zeros(todo.size, dtype=np.int8)  # which end was kept last (-1 lo, +1 hi), for the Illinois halving
+    for _ in range(_ILLINOIS_ITERATIONS):
+        if todo.size == 0:
+            break
+        a, b, fa, fb = lo[todo], hi[todo], f_lo[todo], f_hi[todo]
+        c = b - fb * (b - a) / (fb - fa)
+        c = np.where((c > a) & (c < b), c, 0.5 * (a + b))  # rounding at a converged bracket: bisect
+        fc = excess(c, log_ratio[todo])
+        right = fc > 0.0  # the root is above c: c is the new lower end
+        lo[todo] = np.where(right, c, a)
+        hi[todo] = np.where(right, b, c)
+        f_lo[todo] = np.where(right, fc, np.where(side == -1, 0.5 * fa, fa))
+        f_hi[todo] = np.where(right, np.where(side == 1, 0.5 * fb, fb), fc)
+        side = np.where(right, 1, -1).astype(np.int8)  # the end kept unchanged: hi when c moved lo
+        step = np.abs(c - root[todo])
+        root[todo] = c
+        # converged when the estimate stops moving (superlinear steps) or the bracket has closed
+        tol = 4.0 * np.finfo(float).eps * np.maximum(1.0, np.abs(c))
+        done = (fc == 0.0) | (step <= tol) | (hi[todo] - lo[todo] <= tol)
+        todo, side = todo[~done], side[~done]
+    return np.exp(root).reshape(shape)
 
 
 def hertz(A: np.ndarray, B: np.ndarray, normal_force: np.ndarray, modulus: float) -> HertzContact:

@@ -154,25 +154,33 @@ def _match_bands(yk: np.ndarray, gap: np.ndarray, band: np.ndarray, prev: np.nda
     Rows where the previous station had a contact on this body take the assignment that moves the
     contacts least on the wheel; a point farther than ``_JUMP`` from every previous contact of the body is
     a new contact and takes a band that was free there.  Other rows keep ``band`` (continuity in ``y_w``).
+    A row holds at most two banded points (:func:`_track_bands`).
     """
     out = band.copy()
-    rows = np.flatnonzero(had.any(axis=0) & (band >= 0).any(axis=1))
-    for i in rows:
-        cols = np.flatnonzero(band[i] >= 0)
-        y = yk[i, cols]
-        p = np.where(had[:, i], prev[:, i], np.nan)
-        if cols.size == 2:
-            order = np.argsort(y)
-            y, cols = y[order], cols[order]
-            straight = np.nansum(np.abs(y - p))
-            crossed = np.nansum(np.abs(y[::-1] - p))
-            out[i, cols] = (0, 1) if straight <= crossed else (1, 0)
-            continue
-        d = np.abs(y[0] - p)
-        near = int(np.nanargmin(d))
-        if d[near] > _JUMP and not had[:, i].all():
-            near = int(np.flatnonzero(~had[:, i])[0])
-        out[i, cols[0]] = near
+    used = band >= 0
+    count = used.sum(axis=1)
+    rows = had.any(axis=0) & (count > 0)
+    # the banded points of each row in column order (a row's first two columns when it has fewer)
+    first, second = np.argsort(~used, axis=1, kind="stable")[:, :2].T
+    i = np.arange(band.shape[0])
+    y0, y1 = yk[i, first], yk[i, second]
+    p = np.where(had, prev, np.nan)
+    # two points: field side first, then the pairing with the previous contacts that moves them least
+    two = np.flatnonzero(rows & (count == 2))
+    lo = np.where(y1[two] < y0[two], second[two], first[two])
+    hi = np.where(y1[two] < y0[two], first[two], second[two])
+    ylo, yhi = yk[two, lo], yk[two, hi]
+    straight = np.nansum(np.abs(np.stack([ylo - p[0, two], yhi - p[1, two]])), axis=0)
+    crossed = np.nansum(np.abs(np.stack([yhi - p[0, two], ylo - p[1, two]])), axis=0)
+    keep = straight <= crossed
+    out[two, lo] = np.where(keep, 0, 1)
+    out[two, hi] = np.where(keep, 1, 0)
+    # one point: the nearer previous contact, or a band free there when it is farther than _JUMP from both
+    one = np.flatnonzero(rows & (count == 1))
+    d = np.where(had[:, one], np.abs(y0[one] - prev[:, one]), np.inf)
+    near = np.where(d[1] < d[0], 1, 0)
+    new = (np.minimum(d[0], d[1]) > _JUMP) & ~had[:, one].all(axis=0)
+    out[one, first[one]] = np.where(new, np.where(had[0, one], 1, 0), near)
     return out
 
 

@@ -2,8 +2,8 @@
 
 Beyond the band the splice follows the lowest wheel surface of the cleared poses lowered by the clearance; on the
 flagship that is the gauge-face cut, 2.78 / 2.81 mm deep (normal) at y = 33 mm at the start design. The rows
-(``rpo.optimize.grinding_rows.cut_rows``, one KS block per rail and end) ask every cleared wheel, lowered by the clearance, to
-stay above the stock moved ``max_removal - CUT_MARGIN`` inward along its normal, so that ``max_removal -
+(``rpo.optimize.grinding_rows.cut_rows``, one KS block per rail and end) ask every cleared wheel, lowered by the
+clearance, to stay above the stock moved ``max_removal - CUT_MARGIN`` inward along its normal, so that ``max_removal -
 CUT_MARGIN - 0.01 mm x row`` reads the cut depth the splice will make there.
 """
 

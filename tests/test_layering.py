@@ -105,7 +105,8 @@ def _graph() -> dict[str, set[str]]:
             if isinstance(node, ast.Import):
                 names = [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom):
-                base = ".".join((own[: len(own) - node.level + 1] if node.level else []) + ([node.module] if node.module else []))
+                parent = own[: len(own) - node.level + 1] if node.level else []
+                base = ".".join(parent + ([node.module] if node.module else []))
                 names = [f"{base}.{a.name}" if f"{base}.{a.name}" in modules else base for a in node.names]
             else:
                 continue

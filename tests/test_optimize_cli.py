@@ -23,7 +23,8 @@ def test_optimize_writes_design_outputs_and_nlp_json(tmp_path):
     assert code in (0, 3)  # 3: written, a goal not met (1 iteration is not an optimum)
     nlp = json.loads((out / "nlp.json").read_text())
     assert nlp["iterations"] >= 1 and set(nlp["optimum"]) == set(nlp["start"])
-    assert set(nlp["objective_terms"]) == {"f_rrd", "f_conicity", "f_stress", "f_removal", "f_conformity", "f_population"}
+    terms = {"f_rrd", "f_conicity", "f_stress", "f_removal", "f_conformity", "f_population"}
+    assert set(nlp["objective_terms"]) == terms
     summary = json.loads((out / "summary.json").read_text())
     design_keys = {"rrd_error_pct", "conicity_3mm", "max_removal_mm", "min_removal_mm", "goals", "design_range_mm"}
     assert design_keys <= set(summary) and "nlp" in summary

@@ -105,7 +105,7 @@ def _station(gamma: float, y_wheel: float, present: bool = True, weight: float =
     yw = np.zeros((2, N_PATCHES, n))
     yw[0, 0] = y_wheel
     z = np.zeros(n)
-    return SectionTable("s", np.linspace(-2.0, 2.0, n), z, z, z, z, z, p, pres, yw, None)
+    return SectionTable("s", np.linspace(-2.0, 2.0, n), z, z, z, z, z, p, pres, yw, 0.0)
 
 
 def test_a_contact_jump_is_a_step_never_a_blend():

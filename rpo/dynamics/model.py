@@ -165,7 +165,7 @@ class DynamicsModel:
         if self.vertical is not None:
             if not isinstance(self.contact, ContactField):
                 raise ValueError("a vertical track needs one contact field (batched passages run without it)")
-            level = np.array([sec.table.z_w[0] - sec.table.dz[0] for sec in self.contact.sections])
+            level = np.array([sec.level for sec in self.contact.sections])
         object.__setattr__(
             self,
             "_c",

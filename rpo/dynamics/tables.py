@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rpo.contact.pair import WheelRailPair
-from rpo.contact.sweep import ContactTable, contact_sweep
+from rpo.contact.sweep import contact_sweep
 from rpo.dynamics.creep import kalker_coefficients
 from rpo.dynamics.turnout import CN60_NO12, SwitchGeometry, blade_mask, switch_panel
 from rpo.errors import SolveError
@@ -90,8 +90,10 @@ class SectionTable:
         Whether the slot has a contact point (loaded or within the gap tolerance).
     y_wheel : ndarray, shape (2, N_PATCHES, n)
         Wheel contact position of each slot [mm] (held like the geometry).
-    table : ContactTable
-        The forward contact sweep the patches were made from.
+    level : float
+        Height of the centred wheelset above the station's rails, the sweep's ``z_w - dz`` at the grid's first node
+        [mm]: the rails' vertical geometry along ``x`` (a vertical track model reads it).  The sweep itself is not
+        kept: a field of 286 stations would carry it to every process that integrates over it.
     """
 
     name: str
@@ -104,7 +106,7 @@ class SectionTable:
     patches: np.ndarray
     present: np.ndarray
     y_wheel: np.ndarray
-    table: ContactTable = field(repr=False)
+    level: float
 
     def stacked(self) -> np.ndarray:
         """All tabulated quantities as one array, shape (5 + 2 N_PATCHES len(PATCH_FIELDS), n)."""
@@ -309,7 +311,7 @@ def section_table(
         out,
         present,
         ywheel,
-        table,
+        float(table.z_w[0] - table.dz[0]),
     )
 
 

@@ -80,6 +80,8 @@ __all__ = ["NLPSettings", "NLPResult", "WarmStart", "DesignNLP"]
 
 #: trust-region radii tried in turn (fraction of each variable's bound range) while Ipopt ends infeasible
 TRUST_RADII = (1.0, 0.25, 0.0625)
+#: Ipopt return statuses of a solved NLP
+SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: seed of the scrambled Sobol sequence of the screening stage (:meth:`DesignNLP.screen`): runs are repeatable
 SCREEN_SEED = 20261215
 
@@ -495,7 +497,9 @@ class DesignNLP:
 
         ``trust_region``: when Ipopt ends infeasible, solve again in boxes around the start shrunk by
         :data:`TRUST_RADII` (a Pareto chain turns it off for its warm-started points: an ε level that is not
-        reached from the neighbour's optimum is recorded as infeasible rather than re-solved twice).
+        reached from the neighbour's optimum is recorded as infeasible rather than re-solved twice); when it
+        gives up after a feasible iterate (a restoration phase declaring the problem infeasible), solve again
+        from that iterate in the next box.
 
         Raises
         ------
@@ -575,10 +579,17 @@ class DesignNLP:
                     "best_iterate": kept,
                 }
             )
-            if closest is None or viol < closest[0]:
+            ipopt_ok = bool(st.get("success", False)) or st.get("return_status") in SUCCESS_STATUSES
+            if closest is None or viol <= closest[0]:  # a later attempt started from the earlier one's end
                 closest = (viol, x, g, sol, st, messages)
-            if viol <= 1e-4:
+            if viol <= 1e-4 and ipopt_ok:
                 break
+            if viol <= 1e-4 and kept is None:
+                break  # Ipopt's own end point is feasible (e.g. the iteration limit): that is the answer
+            if viol <= 1e-4:
+                # Ipopt gave up (its restoration phase declared the problem infeasible) after a feasible iterate:
+                # solve again from that iterate, in the next, smaller box around it
+                x0 = x.copy()
         # none feasible: the attempt that came closest (its violated blocks name what cannot be met)
         viol, x, g, sol, st, messages = closest
         wall = time.perf_counter() - t0
@@ -621,10 +632,7 @@ class DesignNLP:
             }
         # what IDAS/CasADi printed while Ipopt ran (failed trial points of the line search); kept, not printed
         stats["solver_messages"] = messages[-6:]
-        ok = bool(st.get("success", False)) or st.get("return_status") in (
-            "Solve_Succeeded",
-            "Solved_To_Acceptable_Level",
-        )
+        ok = bool(st.get("success", False)) or st.get("return_status") in SUCCESS_STATUSES
         return NLPResult(
             w=w,
             values={k: float(v) for k, v in vals.items()},

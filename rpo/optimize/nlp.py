@@ -582,11 +582,10 @@ class DesignNLP:
             ipopt_ok = bool(st.get("success", False)) or st.get("return_status") in SUCCESS_STATUSES
             if closest is None or viol <= closest[0]:  # a later attempt started from the earlier one's end
                 closest = (viol, x, g, sol, st, messages)
-            if viol <= 1e-4 and ipopt_ok:
-                break
-            if viol <= 1e-4 and kept is None:
-                break  # Ipopt's own end point is feasible (e.g. the iteration limit): that is the answer
             if viol <= 1e-4:
+                # solved, or Ipopt's own end point is feasible (e.g. the iteration limit): that is the answer
+                if ipopt_ok or kept is None:
+                    break
                 # Ipopt gave up (its restoration phase declared the problem infeasible) after a feasible iterate:
                 # solve again from that iterate, in the next, smaller box around it
                 x0 = x.copy()

@@ -172,8 +172,8 @@ def summarise(
     nd = front.nondominated()
     table["nondominated"] = nd
     table["disagrees"] = _disagrees(table, lp)
-    meets = table.goals_met.astype("boolean").fillna(False).to_numpy(bool)
-    usable = meets & table.p_max_goal_met.astype("boolean").fillna(False).to_numpy(bool)
+    meets = _flag(table, "goals_met")
+    usable = meets & _flag(table, "p_max_goal_met")
     table["usable"] = usable
     knee, knee_among = choose_knee(front, usable, meets)
     skipped = table.status.astype(str).str.startswith(SKIPPED).to_numpy(bool)
@@ -224,6 +224,11 @@ def summarise(
     if knee is not None:
         summary["knee_row"] = {k: _plain(v) for k, v in table[table.id == knee].iloc[0].items()}
     return ParetoRun(table[list(PARETO_COLUMNS) + xcols], front, knee, profiles, chosen, summary)
+
+
+def _flag(table: pd.DataFrame, column: str) -> np.ndarray:
+    """A boolean column of pareto.csv as an array, missing values false."""
+    return table[column].astype("boolean").fillna(False).to_numpy(bool)
 
 
 def _goal_counts(meets: np.ndarray, usable: np.ndarray, nd: np.ndarray) -> dict:
@@ -412,7 +417,7 @@ def confirm_knee(
     rows = table.set_index("id")
     left = spec.knee_candidates
     workers = max(workers, 1)
-    in_among = table[among].astype("boolean").fillna(False).to_numpy(bool) if filtered else None
+    in_among = _flag(table, among) if filtered else None
     batch = _next_candidates(run, in_among, min(workers, left)) if filtered else [run.knee]
     local = workers > 1 and filtered and report is _bem_report  # a stand-in report runs here, in batches too
     try:
@@ -453,7 +458,7 @@ def confirm_knee(
                         table.loc[row, "usable"] = False
                         table.loc[row, "goals_unmet"] = " ".join(f"{k}(BEM)" for k in unmet)
                 else:
-                    mask = table[among].astype("boolean").fillna(False).to_numpy(bool) & ~passed_over
+                    mask = _flag(table, among) & ~passed_over
                     batch = _next_candidates(run, mask, min(workers, left))
     except BaseException:
         if folder is not None:  # no report of a check that did not end is left in the run's folder
@@ -465,8 +470,8 @@ def confirm_knee(
         knee_report = folder / "knee"
         (folder / "knee_candidates" / knee).rename(knee_report)
         shutil.rmtree(folder / "knee_candidates")
-    meets = table.goals_met.astype("boolean").fillna(False).to_numpy(bool)
-    usable = table.usable.astype("boolean").fillna(False).to_numpy(bool)
+    meets = _flag(table, "goals_met")
+    usable = _flag(table, "usable")
     summary = {**run.summary, **_goal_counts(meets, usable, nd), "knee": knee}
     summary["knee_row"] = {k: _plain(v) for k, v in table[table.id == knee].iloc[0].items()}
     summary["knee_bem"] = {

@@ -140,14 +140,17 @@ def test_a_batch_tells_its_progress_as_it_advances(diverging):
     assert len(told) >= 30 and np.max(np.diff([0.0, *told])) < 0.03
 
 
-def test_run_passages_ticks_a_hundred_a_passage(diverging):
-    """run_passages tells PASSAGE_TICKS per passage in all, in increments (the parent's percent display)."""
+@pytest.mark.parametrize("integrator", ["rk45", "cvodes"])
+def test_run_passages_ticks_a_hundred_a_passage(diverging, integrator):
+    """run_passages tells PASSAGE_TICKS per passage in all, in increments (the parent's percent display): the
+    batched RK45 every percent of the simulated time, CVODES after each of its intervals (1 s: once here)."""
     from rpo.dynamics.verify import PASSAGE_TICKS, Passage, run_passages
 
     m = diverging[0]
     # 23.5 m of straight track: the 20 m car from 1 m in, 0.11 s (the field's switch panel lies beyond it)
     case = TrackCase(route_layout(23.5e3, 2e3, "through", "right", "low", 1), "turnout", 2e3, "right", "through")
-    p = Passage("old", 1, m.vehicle, "vehicle", case, m.speed, 0.4, m.radius, 0.005, LateralTrack(), None)
+    p = Passage("old", 1, m.vehicle, "vehicle", case, m.speed, 0.4, m.radius, 0.005, LateralTrack(), None, integrator)
     ticks = []
     run_passages((p, replace(p, seed=2)), (m.contact, m.contact), ticks.append)
-    assert sum(ticks) == 2 * PASSAGE_TICKS and len(ticks) > 10 and all(t > 0 for t in ticks)
+    assert sum(ticks) == 2 * PASSAGE_TICKS and len(ticks) >= (10 if integrator == "rk45" else 2)
+    assert all(t > 0 for t in ticks)

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 from scipy.integrate import RK45, solve_ivp
 
+from rpo.dynamics.compiled import CompiledField, cvodes_passage
 from rpo.dynamics.model import DynamicsModel, stack_models
 from rpo.errors import SolveError
 from rpo.track import SIDES
@@ -176,6 +177,7 @@ def simulate(
     atol: float = 1e-6,
     max_step: float = 0.01,
     progress: Callable[[float], None] | None = None,
+    field: CompiledField | None = None,
 ) -> Simulation:
     """Integrate the model over ``0 <= t <= duration``.
 
@@ -190,13 +192,18 @@ def simulate(
     output_step : float
         Spacing of the output times [s] (dense output of the integrator).
     method : str
-        scipy ``solve_ivp`` method (``RK45``, ``DOP853``, ``LSODA``, ``BDF``, ...).
+        ``CVODES`` (the model compiled, :mod:`rpo.dynamics.compiled`: BDF on its exact Jacobian; not with a
+        vertical track) or a scipy ``solve_ivp`` method (``RK45``, ``DOP853``, ``LSODA``, ``BDF``, ...) on the
+        numpy model.
     rtol, atol : float
         Relative and absolute error tolerances of the integrator (``atol`` in mm, rad and per s).
     max_step : float
         Largest time step [s], so that track features shorter than ``V max_step`` are not stepped over.
     progress : callable, optional
         Called with the completed fraction (0-1) as the integration advances.
+    field : CompiledField, optional
+        With ``CVODES``: the model's contact field compiled (:func:`~rpo.dynamics.compiled.compiled_field`),
+        shared by the passages over it; default compiled here.
 
     Returns
     -------
@@ -210,6 +217,11 @@ def simulate(
     s0 = np.zeros(model.n_state) if initial is None else np.asarray(initial, dtype=float)
     if s0.shape != (model.n_state,):
         raise ValueError(f"initial state has {s0.size} values, the model has {model.n_state}")
+    t_out = np.arange(0.0, duration + 0.5 * output_step, output_step)
+    if method == "CVODES":
+        t0 = time.perf_counter()
+        states, n_rhs = cvodes_passage(model, t_out, rtol, atol, max_step, field, s0, progress=progress)
+        return Simulation(model, t_out, states, _histories(model, t_out, states), time.perf_counter() - t0, n_rhs)
     count = [0, 0.0]
 
     def f(t, s):
@@ -219,7 +231,6 @@ def simulate(
             progress(min(t / duration, 1.0))
         return model.rhs(t, s)
 
-    t_out = np.arange(0.0, duration + 0.5 * output_step, output_step)
     t0 = time.perf_counter()
     sol = solve_ivp(
         f, (0.0, float(t_out[-1])), s0, method=method, t_eval=t_out, rtol=rtol, atol=atol, max_step=max_step

@@ -17,6 +17,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import partial
 from typing import Literal
 
 import numpy as np
@@ -24,15 +25,17 @@ import pandas as pd
 
 from rpo.contact.pair import WheelRailPair
 from rpo.dynamics import assessment as std
+from rpo.dynamics.compiled import CompiledField, compiled_field
 from rpo.dynamics.lateral_track import LateralTrack
 from rpo.dynamics.model import DynamicsModel
-from rpo.dynamics.simulate import simulate_batch
+from rpo.dynamics.simulate import Simulation, simulate, simulate_batch
 from rpo.dynamics.stability import CRITICAL_SPEED_AMPLITUDE, growth_rate, reported_critical_speed
 from rpo.dynamics.tables import DEFAULT_SPACING, N_PATCHES, ContactField, contact_field, panel_stations, route_field
 from rpo.dynamics.track import TrackLayout
 from rpo.dynamics.turnout import CN60_NO12, SwitchGeometry
 from rpo.dynamics.vehicle import ModelKind, Vehicle
 from rpo.dynamics.vertical import VerticalTrack
+from rpo.errors import SolveError
 from rpo.profiles.profile import Side
 
 __all__ = [
@@ -191,6 +194,12 @@ class Passage:
     output_step: float = 0.005
     lateral: LateralTrack | None = None
     vertical: VerticalTrack | None = None
+    integrator: Literal["cvodes", "rk45"] = "cvodes"
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the passage runs on the compiled model under CVODES (not with a vertical track)."""
+        return self.integrator == "cvodes" and self.vertical is None
 
 
 @dataclass(frozen=True)
@@ -242,14 +251,38 @@ def run_passages(
     passages: tuple[Passage, ...], fields: tuple[ContactField, ...], tick: Callable[[int], None] | None = None
 ) -> list[PassageResult]:
     """Task: passages of one vehicle, model and speed over one route (their rails, seeds, station spacings
-    differ), integrated together by :func:`~rpo.dynamics.simulate.simulate_batch` — each with the steps it
-    takes alone, one right-hand-side call for all — and each :func:`assess`-ed.  ``fields[j]`` is the
-    contact field of ``passages[j]``; the batch's wall time is shared out equally among its passages.
-    Passages with a vertical track run one at a time (the batched model has none).  ``tick(n)`` is told the
-    progress in :data:`PASSAGE_TICKS` per passage (the simulated time in percent), :data:`PASSAGE_TICKS` times
-    the number of passages in all."""
+    differ), each :func:`assess`-ed; ``fields[j]`` is the contact field of ``passages[j]``.
+
+    Compiled passages (:attr:`Passage.compiled`) run one after another under CVODES, each distinct field
+    compiled once.  The others are integrated together by :func:`~rpo.dynamics.simulate.simulate_batch` —
+    each with the steps it takes alone, one right-hand-side call for all — their wall time shared out equally;
+    with a vertical track one at a time (the batched model has none).  ``tick(n)`` is told the progress in
+    :data:`PASSAGE_TICKS` per passage (the simulated time in percent), :data:`PASSAGE_TICKS` times the number
+    of passages in all."""
+    if passages[0].compiled:
+        compiled: dict[int, CompiledField] = {}
+        out = []
+        for p, f in zip(passages, fields, strict=True):
+            if id(f) not in compiled:
+                compiled[id(f)] = compiled_field(f)
+            out += _integrate((p,), (f,), tick, partial(_cvodes, field=compiled[id(f)]))
+        return out
     if len(passages) > 1 and any(p.vertical is not None for p in passages):
         return [r for p, f in zip(passages, fields, strict=True) for r in run_passages((p,), (f,), tick)]
+    return _integrate(passages, fields, tick, simulate_batch)
+
+
+def _cvodes(models, duration, output_step, names, progress, field: CompiledField) -> list[Simulation]:
+    """One compiled passage under CVODES (the ``integrate`` of :func:`_integrate`)."""
+    try:
+        return [simulate(models[0], duration, output_step=output_step, method="CVODES", field=field, progress=progress)]
+    except SolveError as e:
+        raise SolveError("dynamics", f"{names[0]}: {e}") from e
+
+
+def _integrate(passages, fields, tick, integrate) -> list[PassageResult]:
+    """Build the passages' models, ``integrate(models, duration, output_step, names, progress)`` them (a list of
+    :class:`~rpo.dynamics.simulate.Simulation`) and assess them."""
     models = []
     for p, field in zip(passages, fields, strict=True):
         rear, _ = _offsets(p.vehicle, p.kind)
@@ -282,7 +315,7 @@ def run_passages(
             tick((k - told[0]) * len(passages))
             told[0] = k
 
-    sims = simulate_batch(models, duration, output_step=p0.output_step, names=names, progress=advanced)
+    sims = integrate(models, duration, output_step=p0.output_step, names=names, progress=advanced)
     out = []
     for p, sim in zip(passages, sims, strict=True):
         metrics = assess(sim.table, p.output_step, p.speed, p.case.zone, p.friction)

@@ -213,6 +213,7 @@ def solve_dynamics(
                         spec.output_step,
                         lateral,
                         None if spec.vertical_track is None else spec.vertical_track.model(radius),
+                        spec.integrator,
                     )
                     passages.append(((r, rail, sp), p))
     nw = spec.workers if workers is None else workers
@@ -248,30 +249,29 @@ def solve_dynamics(
             for sp, fld in _result(f, f"contact field of the {key[0]} route, {key[1]} rails").items():
                 fields[(*key, sp)] = fld
             tell(f"field {key[0]}/{key[1]}")
-        # the passages of a route (both rails, every seed and spacing: one vehicle at one speed) are integrated
-        # together (run_passages: one right-hand-side call steps all of them), in as many tasks per route as
-        # there are workers for it: a batch costs about what its hardest passage costs alone
-        routes_of: dict[str, list] = {}
+        # compiled passages (CVODES) are independent: one task per contact field (a route's rails and spacing),
+        # so that each field is compiled once.  Otherwise the passages of a route (both rails, every seed and
+        # spacing: one vehicle at one speed) are integrated together (run_passages: one right-hand-side call
+        # steps all of them), in as many tasks per route as there are workers for it: a batch costs about what
+        # its hardest passage costs alone; with a vertical track a batch runs its passages one after another
+        groups: dict[tuple, list] = {}
         for i, (key, p) in enumerate(passages):
-            routes_of.setdefault(key[0], []).append((i, key, p))
-        # with a vertical track a batch runs its passages one after another (run_passages): one task each
-        if spec.vertical_track is not None:
-            parts = max(len(m) for m in routes_of.values())
+            groups.setdefault(key if p.compiled else key[0], []).append((i, key, p))
+        if any(p.compiled for _, p in passages):
+            batches = list(groups.values())
         else:
-            parts = max(1, -(-nw // len(routes_of)))
+            parts = max(len(m) for m in groups.values()) if spec.vertical_track is not None else -(-nw // len(groups))
+            batches = [m[i::parts] for m in groups.values() for i in range(min(max(parts, 1), len(m)))]
+
+        # the longest simulated batches first (the workers take tasks in order), the critical speeds last: they
+        # run beside the longest batch instead of ahead of it
+        def simulated(batch: list) -> float:
+            return sum(p.case.layout.length / p.speed for _, _, p in batch)
+
         pass_futs = []
-
-        # the longest simulated passages first (the workers take tasks in order), the critical speeds last:
-        # they run beside the longest batch instead of ahead of it
-        def simulated(route: str) -> float:
-            p = routes_of[route][0][2]
-            return p.case.layout.length / p.speed
-
-        for route in sorted(routes_of, key=simulated, reverse=True):
-            members = routes_of[route]
-            for b in (members[i::parts] for i in range(min(parts, len(members)))):
-                fut = ex.submit(run_passages, tuple(p for _, _, p in b), tuple(fields[k] for _, k, _ in b), tick)
-                pass_futs.append((fut, route, [i for i, _, _ in b]))
+        for b in sorted(batches, key=simulated, reverse=True):
+            fut = ex.submit(run_passages, tuple(p for _, _, p in b), tuple(fields[k] for _, k, _ in b), tick)
+            pass_futs.append((fut, b[0][1][0], [i for i, _, _ in b]))
         crit_futs = [ex.submit(run_critical_speed, *a) for a in crit_args] if spec.critical_speed else []
         done_passages: dict[int, PassageResult] = {}
         pending = {f: (route, order) for f, route, order in pass_futs}

@@ -522,6 +522,13 @@ class DynamicsSpec(Strict):
     ] = None
     y_step: Annotated[float, Field(gt=0, le=0.5, description="contact table step [mm]")] = 0.1
     output_step: Annotated[float, Field(gt=0, le=0.1, description="output time step [s]")] = 0.005
+    integrator: Annotated[
+        Literal["cvodes", "rk45"],
+        Field(
+            description="cvodes: the model compiled, BDF on its exact Jacobian (rpo.dynamics.compiled); rk45: the "
+            "numpy model under RK45, a route's passages batched (the reference; always with a vertical track)"
+        ),
+    ] = "cvodes"
     critical_speed: Annotated[bool, Field(description="compute the linear critical speed on each rail")] = True
     speed_range: Annotated[
         tuple[float, float], Field(description="speed range searched for the critical speed [km/h]")

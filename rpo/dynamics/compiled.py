@@ -52,10 +52,9 @@ def _integer_grid(name: str, values: np.ndarray) -> ca.Function:
 
 @dataclass(frozen=True)
 class CompiledField:
-    """A :class:`~rpo.dynamics.tables.ContactField` as CasADi lookups (built once, shared by the passages over
-    it): ``index`` maps ``x`` to the fractional node index, ``table`` gives both interval ends of every quantity
-    at (interval, ``y_w`` node), both by integer index; the interpolation between them is explicit, so that the
-    Jacobian differentiates arithmetic, not the tables."""
+    """A :class:`~rpo.dynamics.tables.ContactField` as CasADi interpolants (built once, shared by the passages
+    over it): ``index`` maps ``x`` to the fractional node index, ``table`` gives both interval ends of every
+    quantity at (interval, ``y_w``), linear in ``y_w`` between the grid nodes."""
 
     field: ContactField
     index: ca.Function | None
@@ -66,54 +65,61 @@ class CompiledField:
         """All tabulated quantities at track position ``x`` and displacement ``y`` [mm] (an nq-vector), as
         :meth:`ContactField.at` (beyond the tabulated ``y_w`` the end intervals extrapolate)."""
         f = self.field
-        u = (y - f.y0) / f.step
-        i = ca.fmax(ca.fmin(ca.floor(u), f.data.shape[1] - 2), 0.0)
-        t = u - i
         if self.index is None:
-            return (1.0 - t) * self.table(i) + t * self.table(i + 1)
+            return self.table(y)
         idx = self.index(ca.fmin(ca.fmax(x, f.nodes[0]), f.nodes[-1]))
         k = ca.fmin(ca.floor(idx), f.data.shape[0] - 1)
         s = idx - k
-        both = (1.0 - t) * self.table(ca.vertcat(k, i)) + t * self.table(ca.vertcat(k, i + 1))
+        both = self.table(ca.vertcat(k, y))
         return (1.0 - s) * both[: self.nq] + s * both[self.nq :]
 
 
 def compiled_field(contact: ContactField) -> CompiledField:
-    """Build the lookups of a contact field (about 1 s for the 300 intervals of a switch panel)."""
+    """Build the interpolants of a contact field (about 1 s for the 300 intervals of a switch panel)."""
     data = contact.data  # (intervals, y_w nodes, 2 ends, nq)
     K, n, _, nq = data.shape
+    y = contact.y0 + contact.step * np.arange(n)
     if len(contact.sections) == 1:
-        return CompiledField(contact, None, _integer_grid("contact_plain", data[0, :, 0, :]), nq)
+        return CompiledField(contact, None, _linear("contact_plain", y, data[0, :, 0, :]), nq)
     values = data.reshape(K, n, 2 * nq)  # end-major: end 0's quantities, then end 1's
-    grid = [np.arange(K, dtype=float), np.arange(n, dtype=float)]
+    grid = [np.arange(K, dtype=float), y]
     table = ca.interpolant("contact_table", "linear", grid, np.moveaxis(values, 2, 0).ravel(order="F"))
     index = _linear("contact_nodes", contact.nodes, np.arange(contact.nodes.size, dtype=float))
     return CompiledField(contact, index, table, nq)
 
 
 class _Track:
-    """A :class:`~rpo.dynamics.track.TrackLayout` as CasADi interpolants: the quantities of
-    :class:`~rpo.dynamics.track.TrackState` at a symbolic position, as :func:`rpo.dynamics.track._state`."""
+    """A :class:`~rpo.dynamics.track.TrackLayout` in CasADi: the quantities of
+    :class:`~rpo.dynamics.track.TrackState` at a symbolic position, as :func:`rpo.dynamics.track._state` gives
+    them.  The design alignment's few segments are chosen by comparisons (no lookup: a lookup costs the
+    Jacobian a call per direction), the irregularity polynomials by an integer-indexed lookup."""
 
     def __init__(self, layout: TrackLayout) -> None:
         d = layout._d
-        xn = layout.x_nodes
-        self.xn0, self.xn1 = float(xn[0]), float(xn[-1])
-        self.seg = _linear("track_segments", xn, np.arange(xn.size, dtype=float))
-        self.design = _integer_grid("track_design", np.stack([xn, layout.kappa_nodes, d["dk"], d["h"], d["Y"]], axis=1))
-        self.theta = _linear("track_cant", xn, layout.theta_nodes)
+        self.xn = layout.x_nodes
+        dth = np.diff(layout.theta_nodes) / np.diff(self.xn)
+        # per segment: start, curvature, its slope, heading, offset, cant, cant slope (constant past the end)
+        self.design = np.stack(
+            [self.xn, layout.kappa_nodes, d["dk"], d["h"], d["Y"], layout.theta_nodes, np.append(dth, 0.0)], axis=1
+        )
         poly = d["poly"]  # (intervals, 6 powers, 2 quantities)
         self.npoly = poly.shape[0]
         self.poly = _integer_grid("track_irregularities", poly.reshape(self.npoly, -1))
         self.x0, self.step = d["x0"], d["step"]
 
+    def _segment(self, x: ca.SX) -> list[ca.SX]:
+        """The design rows of the segment holding ``x`` (the first before it, the last beyond)."""
+        row = [ca.SX(v) for v in self.design[0]]
+        for j in range(1, self.xn.size):
+            after = x >= float(self.xn[j])
+            row = [ca.if_else(after, float(v), r) for v, r in zip(self.design[j], row, strict=True)]
+        return row
+
     def at(self, x: ca.SX) -> dict[str, ca.SX]:
         """Track quantities at ``x`` [mm]: the fields of :class:`~rpo.dynamics.track.TrackState`."""
-        xc = ca.fmin(ca.fmax(x, self.xn0), self.xn1)
-        seg = ca.floor(self.seg(xc))
-        xs, k, dk, h, Y = ca.vertsplit(self.design(seg))
+        xs, k, dk, h, Y, th, dth = self._segment(x)
         s = x - xs
-        slope = dk * (x >= self.xn0)
+        slope = dk * (x >= float(self.xn[0]))
         u = ca.fmin(ca.fmax((x - self.x0) / self.step, 0.0), self.npoly - 1e-9)
         i = ca.floor(u)
         t = u - i
@@ -125,8 +131,8 @@ class _Track:
             der.append(((((5 * c5 * t + 4 * c4) * t + 3 * c3) * t + 2 * c2) * t + c1) / self.step)
         return {
             "kappa": k + slope * s,
-            "dkappa": slope * (x < self.xn1),
-            "theta": self.theta(xc),
+            "dkappa": slope * (x < float(self.xn[-1])),
+            "theta": th + dth * (ca.fmin(ca.fmax(x, float(self.xn[0])), float(self.xn[-1])) - xs),
             "alignment": val[0],
             "dalignment": der[0],
             "cross_level": val[1],
@@ -363,7 +369,7 @@ def cvodes_passage(
 ) -> tuple[np.ndarray, int]:
     """States of ``model`` from ``initial`` (default rest) at the uniform output times ``t_out`` [s] (from 0),
     integrated by CVODES
-    (variable-order BDF, Newton iterations on the exact Jacobian; ``rtol``, ``atol`` and ``max_step`` [s] as
+    (variable-order BDF, Newton iterations on the exact Jacobian by reverse-mode differentiation; ``rtol``, ``atol`` and ``max_step`` [s] as
     in :func:`rpo.dynamics.simulate.simulate`).
 
     The passage is integrated in equal intervals of about ``chunk`` [s] (CVODES restarts at each; the last one
@@ -380,9 +386,19 @@ def cvodes_passage(
     dt = float(t_out[1] - t_out[0]) if n_steps else 0.0
     parts = max(1, int(np.ceil(n_steps * dt / chunk))) if n_steps else 0
     per = -(-n_steps // parts) if parts else 0
+    # the DAE as a function (time within the interval, state, the interval's start): its Jacobian by reverse
+    # mode, 15 sweeps of the graph for 20 forward ones, and 30 000 operations for 130 000 (measured)
     s = ca.SX.sym("s", model.n_state)
-    tau, t0 = ca.SX.sym("tau"), ca.SX.sym("t0")
-    dae = {"x": s, "p": t0, "t": tau, "ode": f(t0 + tau, s)}
+    tau, t0, none = ca.SX.sym("tau"), ca.SX.sym("t0"), ca.SX.sym("none", 0)
+    empty = ca.SX(0, 1)
+    dae = ca.Function(
+        "dae",
+        [tau, s, none, t0, none],
+        [f(t0 + tau, s), empty, empty, empty],
+        ["t", "x", "z", "p", "u"],
+        ["ode", "alg", "quad", "zero"],
+        {"ad_weight": 1.0, "ad_weight_sp": 1.0},
+    )
     opts = {
         "reltol": rtol,
         "abstol": atol,

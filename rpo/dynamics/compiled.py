@@ -368,9 +368,8 @@ def cvodes_passage(
     progress: Callable[[float], None] | None = None,
 ) -> tuple[np.ndarray, int]:
     """States of ``model`` from ``initial`` (default rest) at the uniform output times ``t_out`` [s] (from 0),
-    integrated by CVODES
-    (variable-order BDF, Newton iterations on the exact Jacobian by reverse-mode differentiation; ``rtol``, ``atol`` and ``max_step`` [s] as
-    in :func:`rpo.dynamics.simulate.simulate`).
+    integrated by CVODES (variable-order BDF, Newton iterations on the exact Jacobian by reverse-mode
+    differentiation; ``rtol``, ``atol`` and ``max_step`` [s] as in :func:`rpo.dynamics.simulate.simulate`).
 
     The passage is integrated in equal intervals of about ``chunk`` [s] (CVODES restarts at each; the last one
     may run a few output steps past the end), ``progress`` told the completed fraction after each.  Returns

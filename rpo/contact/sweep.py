@@ -348,6 +348,7 @@ def contact_sweep(
     gap_tolerance: float = 0.01,
     roll: RollModel = "rigid",
     max_iterations: int = 30,
+    roll_guess: np.ndarray | None = None,
 ) -> ContactTable:
     """Rigid contact of a wheelset on its track for each lateral displacement ``y_w``.
 
@@ -371,6 +372,10 @@ def contact_sweep(
         ``tests/test_en15302.py``); ``dz`` is then the mean of the two wheels.
     max_iterations : int
         Newton iterations on the roll angle.
+    roll_guess : array_like, optional
+        Rolls [rad] at ``y_w`` that start the iteration (e.g. a neighbouring station's along a switch panel);
+        default: solved first on every 8th position.  The result is the same root, to the iteration's
+        tolerance.
 
     Returns
     -------
@@ -392,7 +397,11 @@ def contact_sweep(
     sides = {sd: _side(pair, sd) for sd in SIDES}
     if roll == "rigid":
         try:
-            phi = _solve_roll(pair, sides, yw_all, gap_tolerance, max_iterations)
+            guess = None
+            if roll_guess is not None:
+                guess = np.asarray(roll_guess, dtype=float)
+                guess = guess if has_zero else np.append(guess, 0.0)
+            phi = _solve_roll(pair, sides, yw_all, gap_tolerance, max_iterations, guess)
         except _RollNotConverged:
             # a gap valley narrower than the coarse pass (a sharp designed gauge corner at a steep contact
             # angle) makes the least gap jump as the roll changes: search every position again with a
@@ -439,7 +448,14 @@ class _RollNotConverged(ContactError):
     """The roll iteration did not settle (the least gap jumps between valleys)."""
 
 
-def _solve_roll(pair: WheelRailPair, sides: dict, y_w: np.ndarray, tolerance: float, max_iterations: int) -> np.ndarray:
+def _solve_roll(
+    pair: WheelRailPair,
+    sides: dict,
+    y_w: np.ndarray,
+    tolerance: float,
+    max_iterations: int,
+    guess: np.ndarray | None = None,
+) -> np.ndarray:
     """Roll angle at which both wheels touch: the root of ``F = g_left - g_right`` [rad].
 
     Each iteration takes the global least gap of each wheel (coarse pass over
@@ -449,14 +465,15 @@ def _solve_roll(pair: WheelRailPair, sides: dict, y_w: np.ndarray, tolerance: fl
     Newton steps (secant steps once the iterates straddle the root) are
     safeguarded by a bracket and fall back to bisection.
     Only positions not yet converged are iterated; a long sweep is first
-    solved on every 8th position, whose rolls (interpolated) start the rest.
+    solved on every 8th position, whose rolls (interpolated) start the rest,
+    unless a ``guess`` starts them.
     Where ``F`` steps over zero (a wheel on a rail corner, see ``CORNER_JUMP``)
     the bisection closes the bracket on the step and the roll is taken there;
     positions still open after ``max_iterations`` but bracketed are bisected
     (``BISECTIONS``).
     """
-    roll = np.zeros_like(y_w)
-    if y_w.size > 24:
+    roll = np.zeros_like(y_w) if guess is None else guess.copy()
+    if guess is None and y_w.size > 24:
         sub = np.unique(np.concatenate([np.arange(0, y_w.size, 8), [y_w.size - 1]]))
         order = np.argsort(y_w[sub])
         first = _solve_roll(pair, sides, y_w[sub], tolerance, max_iterations)

@@ -238,7 +238,9 @@ def section_table(
     if y_w.size < 5 or not np.allclose(h, h[0], rtol=1e-9, atol=1e-12) or np.min(np.abs(y_w)) > 1e-9:
         raise SolveError("dynamics tables", "the y_w grid must be uniform, with at least 5 points, and contain 0")
     E = contact_modulus() if modulus is None else modulus
-    table = contact_sweep(pair, y_w, gap_tolerance=GAP_TOLERANCE)
+    # the neighbouring station's rolls start the roll iteration (the same root, found in fewer iterations)
+    guess = previous.roll if previous is not None else None
+    table = contact_sweep(pair, y_w, gap_tolerance=GAP_TOLERANCE, roll_guess=guess)
     n = y_w.size
     centre = int(np.argmin(np.abs(y_w)))
     out = np.zeros((len(PATCH_FIELDS), 2, N_PATCHES, n))

@@ -122,18 +122,23 @@ def jacobian(
     # other bodies' reach them through linear suspensions (below the bump stops), where both linearisations
     # are the same, and the wheel loads (second order)
     nonlinear = 2 * model.wheelset_offsets.size
-    J = np.empty((state.size, state.size))
+    # every perturbed state a column of one batched right-hand side (DynamicsModel.rhs takes states as columns):
+    # per coordinate the +/- pair at each sample of the describing function, or at its one step
+    cols, weights, owner = [], [], []
     for k, h in enumerate(steps):
-        d = np.zeros(state.size)
-        if linearisation == "harmonic" and k < nonlinear:
-            col = np.zeros(state.size)
-            for sk in sines:
-                d[k] = h * sk
-                col += (model.rhs(0.0, state + d) - model.rhs(0.0, state - d)) * sk
-            J[:, k] = col / (_HARMONIC_POINTS * h)
-        else:
-            d[k] = h
-            J[:, k] = (model.rhs(0.0, state + d) - model.rhs(0.0, state - d)) / (2 * h)
+        samples = sines if linearisation == "harmonic" and k < nonlinear else np.ones(1)
+        for sk in samples:
+            cols.append((k, h * sk))
+            weights.append(sk / (samples.size * h) if samples.size > 1 else 1.0 / (2 * h))
+            owner.append(k)
+    S = np.repeat(state[:, None], 2 * len(cols), axis=1)
+    for c, (k, d) in enumerate(cols):
+        S[k, 2 * c] += d
+        S[k, 2 * c + 1] -= d
+    F = model.rhs(0.0, S)
+    diff = (F[:, 0::2] - F[:, 1::2]) * np.asarray(weights)
+    J = np.zeros((state.size, state.size))
+    np.add.at(J.T, np.asarray(owner), diff.T)
     return J
 
 

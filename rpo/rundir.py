@@ -509,3 +509,33 @@ def write_json(path: Path, data: dict[str, Any]) -> None:
         return v
 
     path.write_text(json.dumps(clean(data), indent=2) + "\n")
+
+
+def write_csv(frame: Any, path: Path, digits: int = 6, chunk: int = 20_000) -> None:
+    """Write a pandas table as ``frame.to_csv(path, index=False, float_format=f"%.{digits}g")`` writes it:
+    floats to ``digits`` significant digits, missing values empty, booleans as True/False.
+
+    Each row is one C-level ``%`` format, about four times faster than pandas' per-value formatter on the
+    long-format tables (``dynamics.csv``: 25 million values).  A table whose text cells would need quoting
+    (a comma, a quote, a line break) or could read as missing (``nan...``) is left to pandas.
+    """
+    cols = [str(c) for c in frame.columns]
+    kinds = [frame[c].dtype.kind for c in frame.columns]
+    text = [c for c, k in zip(frame.columns, kinds, strict=True) if k not in "fiu"]
+    special = any(frame[c].astype(str).str.contains(r'[,"\n\r]|^nan', regex=True).any() for c in text) or any(
+        any(ch in c for ch in ',"\n\r') for c in cols
+    )
+    if special:
+        frame.to_csv(path, index=False, float_format=f"%.{digits}g")
+        return
+    row = ",".join(f"%.{digits}g" if k == "f" else "%d" if k in "iu" else "%s" for k in kinds)
+    floats = "f" in kinds
+    with open(path, "w", encoding="utf-8", newline="") as out:
+        out.write(",".join(cols) + "\n")
+        for start in range(0, len(frame), chunk):
+            part = frame.iloc[start : start + chunk]
+            rows = zip(*(part[c].tolist() for c in frame.columns), strict=True)
+            block = "\n".join(row % r for r in rows) + "\n"
+            if floats:  # missing values: empty cells, as pandas writes them
+                block = ("\n" + block).replace(",nan", ",").replace("\nnan,", "\n,")[1:]
+            out.write(block)

@@ -10,7 +10,7 @@ from rpo.dynamics.creep import creep_forces, kalker_coefficients
 from rpo.dynamics.model import DynamicsModel
 from rpo.dynamics.simulate import simulate
 from rpo.dynamics.tables import ContactField, section_table
-from rpo.dynamics.track import TrackLayout
+from rpo.dynamics.track import TrackLayout, irregularities
 from rpo.dynamics.vehicle import MANCHESTER
 from rpo.profiles import generators as gen
 from rpo.track import Track, Wheelset
@@ -177,3 +177,19 @@ def test_irregularity_interpolation_is_smooth_and_exact_at_samples():
     fd = (track.at(x + h).alignment - track.at(x - h).alignment) / (2 * h)
     assert np.allclose(track.at(x).dalignment, fd, atol=1e-7)
     assert np.max(np.abs(track.at(x).alignment)) > 1.0  # a high-level realisation has mm amplitudes
+
+
+def test_irregularities_are_their_sum_of_cosines():
+    """The samples (from seed-free cos/sin matrices and the angle-sum identity) are the spectrum's sum of
+    cosines with the seed's phases, and their derivatives its derivatives: 1e-12 of the amplitude (the two
+    sums round differently over 2000 harmonics, ~1e-15 each)."""
+    from rpo.dynamics.track import _HARMONICS, _LAMBDA, _SPECTRA, _WC, _WR
+
+    x, values = irregularities(30e3, "low", 5)
+    W = np.linspace(2 * np.pi / _LAMBDA[1], 2 * np.pi / _LAMBDA[0], _HARMONICS)
+    phases = np.random.default_rng(5).uniform(0.0, 2 * np.pi, (2, W.size))
+    amp = 1e3 * np.sqrt(2.0 * _SPECTRA["low"][0] * _WC**2 / ((W**2 + _WR**2) * (W**2 + _WC**2)) * (W[1] - W[0]))
+    arg = x[:, None] * W * 1e-3 + phases[0]
+    scale = np.max(np.abs(values[0, 0]))
+    assert np.allclose(values[0, 0], np.cos(arg) @ amp, rtol=0, atol=1e-12 * scale)
+    assert np.allclose(values[0, 1], -np.sin(arg) @ (amp * W * 1e-3), rtol=0, atol=1e-12 * scale * 1e-2)

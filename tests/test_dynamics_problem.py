@@ -11,9 +11,10 @@ import pytest
 import yaml
 
 from rpo.cli import main
-from rpo.errors import ProblemFileError
+from rpo.errors import ProblemFileError, SolveError
 from rpo.problem.dynamics import load_dynamics
 from rpo.problem.dynamics_verify import track_case
+from rpo.track import SIDES
 
 ROOT = Path(__file__).resolve().parents[1]
 DYNAMICS_PROBLEMS = [
@@ -110,14 +111,16 @@ def test_rpo_dynamics_exit_status_follows_the_verdicts(tmp_path, monkeypatch, ca
     assert (out / "summary.json").is_file()  # published before the exit
 
 
-def test_rpo_dynamics_cli_short_tangent(tmp_path):
-    """`rpo dynamics` end to end on 40 m of tangent, single bogie, stock rails, two seeds in two processes:
-    files, columns, summary keys."""
+@pytest.mark.parametrize("integrator", ["cvodes", "rk45"])
+def test_rpo_dynamics_cli_short_tangent(tmp_path, integrator):
+    """`rpo dynamics` end to end on 40 m of tangent, single bogie, stock rails, two seeds in two processes,
+    compiled (one task per field) and batched RK45 (one task per route): files, columns, summary keys."""
     f = tmp_path / "d.yaml"
     f.write_text(
         f"schema_version: 1\nname: short\ndesign_problem: {ROOT / 'problems' / 'lma_cn60_worn.yaml'}\n"
         "dynamics: {model: bogie, speed: 100, track: {kind: tangent, length: 40}, rails: stock, "
-        "irregularities: {seeds: [3, 4]}, critical_speed: false, output_step: 0.01, workers: 2}\n"
+        f"irregularities: {{seeds: [3, 4]}}, critical_speed: false, output_step: 0.01, workers: 2, "
+        f"integrator: {integrator}}}\n"
     )
     out = tmp_path / "out"
     assert main(["dynamics", str(f), "--out", str(out)]) == 0
@@ -160,6 +163,38 @@ def test_rpo_dynamics_cli_short_tangent(tmp_path):
             assert v["seeds"] == [3, 4] and "old" in v and "new" not in v
     assert s["routes"]["through"]["left"]["max_lateral_force_n"]["old"] > 0
     assert (out / "dynamics_along_track_through.png").is_file()
+
+
+def lowered_rails(lp):
+    """A stand-in design task (module level: picklable for a worker): the problem's rails ground 0.3 mm lower
+    on their whole head."""
+    from rpo.profiles.profile import Profile
+
+    pair = lp.pair()
+    rails = [Profile(pair.rail(s).y, pair.rail(s).z - 0.3, "rail", "lowered", side=s) for s in SIDES]
+    return pair.with_rails(*rails, keep_placement=True)
+
+
+def test_rails_design_runs_the_design_as_a_task_beside_the_old_rails(tmp_path):
+    """With `rails: design` and a design task, the new rails come from a worker while the old rails' field and
+    passages run, and every passage of both rails is there; without a design task `rails: design` is refused."""
+    from rpo.problem.dynamics_verify import solve_dynamics
+
+    f = tmp_path / "d.yaml"
+    f.write_text(
+        f"schema_version: 1\nname: short\ndesign_problem: {ROOT / 'problems' / 'lma_cn60_worn.yaml'}\n"
+        "dynamics: {model: bogie, speed: 100, track: {kind: tangent, length: 35}, rails: design, "
+        "irregularities: {seeds: [3, 4]}, critical_speed: false, output_step: 0.01, workers: 2}\n"
+    )
+    lp, spec, _ = load_dynamics(f)
+    run = solve_dynamics(lp, spec, progress=lambda _m: None, design=lowered_rails)
+    made = {r.passage.rail for r in run.results}
+    assert made == {"old", "new"} and len(run.results) == 4
+    new = next(r for r in run.results if r.passage.rail == "new")
+    assert run.summary["routes"]["through"]["left"]["max_lateral_force_n"]["new"] > 0
+    assert new.passage.case.route == "through"
+    with pytest.raises(SolveError, match="no designed rails"):
+        solve_dynamics(lp, spec, progress=lambda _m: None)  # rails: design, but neither rails nor a design task
 
 
 @pytest.mark.slow

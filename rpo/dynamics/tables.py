@@ -18,6 +18,7 @@ its geometry held at the value where it exists.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -127,25 +128,48 @@ def _track_bands(yk: np.ndarray, gap: np.ndarray, centre: int) -> np.ndarray:
     """
     n = yk.shape[0]
     band = np.full(yk.shape, -1, dtype=int)
+    finite = np.isfinite(yk)
+    count = finite.sum(axis=1)
+    # rows of two or more points: the two least gaps (the first of equal ones), field side first
+    rows2 = np.flatnonzero(count >= 2)
+    pair = np.full((n, 2), np.nan)
+    if rows2.size:
+        best = np.argsort(np.where(finite, gap, np.inf)[rows2], axis=1, kind="stable")[:, :2]
+        ys = yk[rows2[:, None], best]
+        swap = ys[:, 1] < ys[:, 0]
+        lo, hi = np.where(swap, best[:, 1], best[:, 0]), np.where(swap, best[:, 0], best[:, 1])
+        band[rows2, lo], band[rows2, hi] = 0, 1
+        pair[rows2] = np.stack([yk[rows2, lo], yk[rows2, hi]], axis=1)
+    # rows of one point: the band nearer its last position, walking out from the centre (a Python loop over
+    # Python floats: the continuity is sequential)
+    first = np.argmax(finite, axis=1)
+    y1 = yk[np.arange(n), first].tolist()
+    counts, lows, highs = count.tolist(), pair[:, 0].tolist(), pair[:, 1].tolist()
+    single: dict[int, int] = {}
     for order in (range(centre, n), range(centre, -1, -1)):
-        last = [np.nan, np.nan]
+        last0 = last1 = math.nan
         for i in order:
-            ok = np.flatnonzero(np.isfinite(yk[i]))
-            if ok.size == 0:
+            c = counts[i]
+            if c == 0:
                 continue
-            if ok.size >= 2:
-                best = ok[np.argsort(gap[i, ok])[:2]]
-                best = best[np.argsort(yk[i, best])]
-                band[i, best[0]], band[i, best[1]] = 0, 1
-                last = [yk[i, best[0]], yk[i, best[1]]]
+            if c >= 2:
+                last0, last1 = lows[i], highs[i]
                 continue
-            j = ok[0]
-            d = [abs(yk[i, j] - last[k]) if np.isfinite(last[k]) else _JUMP for k in (0, 1)]
-            k = 0 if d[0] <= d[1] else 1
-            if not np.isfinite(last[0]) and not np.isfinite(last[1]):
+            y = y1[i]
+            if last0 != last0 and last1 != last1:  # neither band seen yet
                 k = 0
-            band[i, j] = k
-            last[k] = yk[i, j]
+            else:
+                d0 = abs(y - last0) if last0 == last0 else _JUMP
+                d1 = abs(y - last1) if last1 == last1 else _JUMP
+                k = 0 if d0 <= d1 else 1
+            single[i] = k
+            if k == 0:
+                last0 = y
+            else:
+                last1 = y
+    if single:
+        rows1 = np.fromiter(single.keys(), dtype=np.intp, count=len(single))
+        band[rows1, first[rows1]] = np.fromiter(single.values(), dtype=int, count=len(single))
     return band
 
 

@@ -23,6 +23,7 @@ integrator's steps by a factor of about six).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -78,13 +79,25 @@ def irregularities(
     rng = np.random.default_rng(seed)
     phases = rng.uniform(0.0, 2 * np.pi, (2, W.size))
     k = W * 1e-3  # rad/mm
+    # cos(k x + p) = cos(k x) cos p - sin(k x) sin p: the seed-free matrices once per track, then products
+    C, Sn = _harmonics(x.size)
     for q, (S, unit) in enumerate(((Sa, 1e3), (Sc, 1.0))):
-        arg = x[:, None] * k + phases[q]
         amp = unit * scale * np.sqrt(2.0 * S * dW)
-        out[q, 0] = np.cos(arg) @ amp
-        out[q, 1] = -np.sin(arg) @ (amp * k)
-        out[q, 2] = -np.cos(arg) @ (amp * k * k)
+        cp, sp = amp * np.cos(phases[q]), amp * np.sin(phases[q])
+        out[q, 0] = C @ cp - Sn @ sp
+        out[q, 1] = -(Sn @ (cp * k) + C @ (sp * k))
+        out[q, 2] = -(C @ (cp * k * k) - Sn @ (sp * k * k))
     return x, out
+
+
+@lru_cache(maxsize=2)
+def _harmonics(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``cos(k x)`` and ``sin(k x)`` of the irregularities' harmonics at the ``n`` samples ``x = 0, _STEP, ..``
+    [mm], shape (n, harmonics): shared by every seed over a track of that length."""
+    x = _STEP * np.arange(n)
+    k = np.linspace(2 * np.pi / _LAMBDA[1], 2 * np.pi / _LAMBDA[0], _HARMONICS) * 1e-3
+    arg = x[:, None] * k
+    return np.cos(arg), np.sin(arg)
 
 
 #: quintic Hermite basis (rows: p0, h p0', h^2 p0'', p1, h p1', h^2 p1'') in powers t^0 .. t^5

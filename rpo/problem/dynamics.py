@@ -2,21 +2,23 @@
 
 The passages, the verdict and the files are :mod:`rpo.problem.dynamics_verify`'s (which ``rpo design``
 and ``rpo pareto`` use too); this module adds what only the command does: loading a dynamics problem,
-designing the new rails in-process (``rails: design``), publishing the run directory and ending with
-:class:`rpo.errors.GoalsNotMet` (exit 3) when the new rails are worse on a criterion.
+designing the new rails (``rails: design``: a worker task beside the old rails' contact fields), publishing
+the run directory and ending with :class:`rpo.errors.GoalsNotMet` (exit 3) when the new rails are worse on
+a criterion.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from rpo.contact.pair import WheelRailPair
 from rpo.errors import GoalsNotMet, ProblemFileError
 from rpo.problem.dynamics_verify import DynamicsRun, solve_dynamics, unmet_verdicts, verdicts, write_dynamics
 from rpo.problem.loader import LoadedProblem
 from rpo.problem.schema import DynamicsSpec
 from rpo.rundir import run_directory, versions, write_json
 
-__all__ = ["load_dynamics", "run_dynamics", "unmet_verdicts"]
+__all__ = ["design_rails", "load_dynamics", "run_dynamics", "unmet_verdicts"]
 
 
 def load_dynamics(path: Path | str) -> tuple[LoadedProblem, DynamicsSpec, str]:
@@ -41,21 +43,22 @@ def load_dynamics(path: Path | str) -> tuple[LoadedProblem, DynamicsSpec, str]:
     return lp, lp.problem.dynamics, lp.problem.name
 
 
+def design_rails(lp: LoadedProblem) -> WheelRailPair:
+    """Task: the wheelset on the rails the design problem ``lp`` designs (``rails: design``)."""
+    from rpo.problem.run import solve
+
+    return solve(lp, progress=lambda _m: None).design.new_pair()
+
+
 def run_dynamics(path: Path | str, out: Path | None = None, progress=print) -> tuple[DynamicsRun, Path]:
     """``rpo dynamics``: load, design the new rails if asked, run, publish into ``out`` (default
     ``results/<name>``); raise GoalsNotMet after publishing when the new rails are worse on a criterion."""
     import yaml
 
-    from rpo.problem.run import solve
-
     path = Path(path)
     lp, spec, name = load_dynamics(path)
     out = Path(out) if out else Path("results") / name
-    new = None
-    if spec.rails == "design":
-        progress("  designing the new rails in-process ...")
-        new = solve(lp, progress=lambda _m: None).design.new_pair()
-    run = solve_dynamics(lp, spec, new=new, progress=progress, base=path.parent)
+    run = solve_dynamics(lp, spec, progress=progress, base=path.parent, design=design_rails)
     with run_directory(out, command="dynamics", problem=str(path)) as tmp:
         progress("  writing results and figures ...")
         write_dynamics(run, tmp)

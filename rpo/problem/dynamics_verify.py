@@ -16,8 +16,10 @@ time and the passage's columns), ``dynamics_along_track_<route>.png`` (old vs ne
 
 from __future__ import annotations
 
+import itertools
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -49,6 +51,7 @@ from rpo.plotting import save
 from rpo.problem.loader import LoadedProblem
 from rpo.problem.schema import CurveTrackSpec, DynamicsSpec, RunRailsSpec, TurnoutTrackSpec
 from rpo.problem.workers import InProcess, LocalProcesses, tick
+from rpo.rundir import write_csv
 from rpo.track import SIDES
 
 __all__ = [
@@ -164,14 +167,21 @@ def solve_dynamics(
     progress=print,
     base: Path | None = None,
     workers: int | None = None,
+    design: Callable[[LoadedProblem], WheelRailPair] | None = None,
 ) -> DynamicsRun:
     """Run a dynamics block on the rails of ``lp`` (and ``new``); no files written.
 
-    The fields and critical speeds go first (every one an independent task), then the passages; the
-    number of local worker processes is ``workers`` (default the block's ``workers``).
+    Every piece is a task on ``workers`` local processes (default the block's ``workers``), started as soon
+    as what it needs is there: the contact field of each route on each set of rails, the passages over each
+    field (compiled: one task per field; rk45: a route's passages batched), the critical speed on each set of
+    rails.  ``design`` (a picklable task ``lp -> new pair``, with ``rails: design`` and no ``new``) designs
+    the new rails beside the old rails' fields and passages.  The longest work goes first: the design, the
+    fields, the passages by simulated time, the critical speeds last.
     """
     t0 = time.perf_counter()
-    pairs = dynamics_pairs(lp, spec, new, base)
+    designing = new is None and design is not None and spec.rails == "design"
+    pairs = {"old": lp.pair()} if designing else dynamics_pairs(lp, spec, new, base)
+    rails = list(pairs) + (["new"] if designing else [])
     vehicle = vehicle_by_name(spec.vehicle)
     n = int(round(spec.y_max / spec.y_step))
     y_w = np.round(spec.y_step * np.arange(-n, n + 1), 10)
@@ -184,47 +194,42 @@ def solve_dynamics(
     lt = spec.lateral_track
     lateral = None if lt is None else lt.model()
     cases = {r: track_case(spec, r, seeds[0]) for r, _ in routes}
-    field_tasks = {
-        (r, rail): FieldTask(rail, pair, cases[r], route_grid(spec, cases[r]), vehicle.wheel_load, spacings)
-        for r, _ in routes
-        for rail, pair in pairs.items()
-    }
     lo, hi = spec.speed_range
-    crit_args = [
-        (rail, pair, vehicle, spec.model, spec.friction, y_w, (lo / 3.6e-3, hi / 3.6e-3))
-        for rail, pair in pairs.items()
+    # the passages in their order (route, spacing, seed, rails), each (route, rails, spacing) and its Passage once
+    # its rails are known
+    keys = [
+        (r, kmh, sp, seed, rail)
+        for r, kmh in routes
+        for sp in spacings
+        for seed in (seeds if sp == spacing else seeds[: spec.convergence_seeds])
+        for rail in rails
     ]
-    passages = []
-    for r, kmh in routes:
-        for sp in spacings:
-            for seed in seeds if sp == spacing else seeds[: spec.convergence_seeds]:
-                case = replace(track_case(spec, r, seed), spacing=sp)
-                for rail, pair in pairs.items():
-                    radius = 0.5 * (pair.wheelset.radius_left + pair.wheelset.radius_right)
-                    p = Passage(
-                        rail,
-                        seed,
-                        vehicle,
-                        spec.model,
-                        case,
-                        kmh / 3.6e-3,
-                        spec.friction,
-                        radius,
-                        spec.output_step,
-                        lateral,
-                        None if spec.vertical_track is None else spec.vertical_track.model(radius),
-                        spec.integrator,
-                    )
-                    passages.append(((r, rail, sp), p))
+
+    layouts: dict[tuple, TrackCase] = {}  # (route, seed): its track, shared by the rails and spacings
+
+    def passage(k: tuple, pair: WheelRailPair) -> Passage:
+        r, kmh, sp, seed, rail = k
+        radius = 0.5 * (pair.wheelset.radius_left + pair.wheelset.radius_right)
+        vertical = None if spec.vertical_track is None else spec.vertical_track.model(radius)
+        if (r, seed) not in layouts:
+            layouts[(r, seed)] = track_case(spec, r, seed)
+        case = replace(layouts[(r, seed)], spacing=sp)
+        return Passage(
+            rail, seed, vehicle, spec.model, case, kmh / 3.6e-3, spec.friction, radius, spec.output_step, lateral,
+            vertical, spec.integrator,
+        )  # fmt: skip
+
     nw = spec.workers if workers is None else workers
-    total = len(field_tasks) + len(passages) + (len(crit_args) if spec.critical_speed else 0)
+    n_fields = len(routes) * len(rails)
+    total = n_fields + len(keys) + (len(rails) if spec.critical_speed else 0) + (1 if designing else 0)
     progress(
         f"  {spec.model} ({vehicle.name}), routes {', '.join(f'{r} {k:g} km/h' for r, k in routes)}, "
-        f"{len(seeds)} seeds, rails {', '.join(pairs)}: {total} tasks on "
+        f"{len(seeds)} seeds, rails {', '.join(rails)}: {total} tasks on "
         + (f"{nw} local processes" if nw > 1 else "this process")
+        + (", the new rails designed beside the old rails' fields" if designing else "")
     )
     done = [0]
-    ticks = [0, PASSAGE_TICKS * len(passages)]  # the passages' progress: ticks told, ticks in all
+    ticks = [0, PASSAGE_TICKS * len(keys)]  # the passages' progress: ticks told, ticks in all
 
     def show(what: str) -> None:
         share = f", passages {100 * ticks[0] // max(ticks[1], 1)} % simulated" if ticks[0] else ""
@@ -233,62 +238,99 @@ def solve_dynamics(
             sys.stderr.write("\n")
         sys.stderr.flush()
 
-    def tell(what: str) -> None:
-        done[0] += 1
-        show(what)
-
     def ticked(n: int, _total: int) -> None:
         ticks[0] = min(ticks[0] + n, ticks[1])
         if done[0] < total:
             show("passages running")
 
+    fields: dict[tuple, object] = {}
+    done_passages: dict[int, PassageResult] = {}
+    critical: dict[str, dict] = {}
+    ready: list[tuple] = []  # (priority, order, fn, args, then, what): the larger priority first
+    order = itertools.count()
+
+    def push(priority: float, fn, args: tuple, then, what: str) -> None:
+        ready.append((priority, next(order), fn, args, then, what))
+
+    def field_done(route: str, rail: str, pair: WheelRailPair):
+        def then(result: dict) -> None:
+            for sp, fld in result.items():
+                fields[(route, rail, sp)] = fld
+            # compiled passages (CVODES) are independent: one task per field, so that each field is compiled
+            # once; rk45 passages of a route (both rails, every seed and spacing) are batched when both rails'
+            # fields are there (one right-hand-side call steps all of them), in as many tasks per route as there
+            # are workers for it (a batch costs about what its hardest passage costs alone; with a vertical track
+            # one passage a task)
+            mine = [(i, k) for i, k in enumerate(keys) if k[0] == route and k[4] == rail]
+            ps = [(i, k, passage(k, pair)) for i, k in mine]
+            if ps[0][2].compiled:
+                for sp in spacings:
+                    group = [(i, (k[0], k[4], k[2]), p) for i, k, p in ps if k[2] == sp]
+                    submit_passages(group)
+            else:
+                rk45_waiting.setdefault(route, []).extend((i, (k[0], k[4], k[2]), p) for i, k, p in ps)
+                if len({k[1][1] for k in rk45_waiting[route]}) == len(rails):
+                    group = sorted(rk45_waiting.pop(route))
+                    parts = len(group) if spec.vertical_track is not None else max(1, -(-nw // len(routes)))
+                    for j in range(min(parts, len(group))):
+                        submit_passages(group[j::parts])
+
+        return then
+
+    rk45_waiting: dict[str, list] = {}
+
+    def submit_passages(group: list) -> None:
+        cost = sum(p.case.layout.length / p.speed for _, _, p in group)
+        route = group[0][1][0]
+
+        def then(result: list) -> None:
+            done_passages.update(zip([i for i, _, _ in group], result, strict=True))
+            done[0] += len(group) - 1  # the caller counts one
+
+        push(1e3 + cost, run_passages, (tuple(p for _, _, p in group), tuple(fields[k] for _, k, _ in group), tick),
+             then, f"passages of the {route} route")  # fmt: skip
+
+    def rails_ready(rail: str, pair: WheelRailPair) -> None:
+        for r, _ in routes:
+            task = FieldTask(rail, pair, cases[r], route_grid(spec, cases[r]), vehicle.wheel_load, spacings)
+            push(1e6 + len(task.y_w), build_field, (task,), field_done(r, rail, pair),
+                 f"contact field of the {r} route, {rail} rails")  # fmt: skip
+        if spec.critical_speed:
+            args = (rail, pair, vehicle, spec.model, spec.friction, y_w, (lo / 3.6e-3, hi / 3.6e-3))
+            push(0.0, run_critical_speed, args, lambda res, rail=rail: critical.__setitem__(rail, res),
+                 "critical speed")  # fmt: skip
+
+    if designing:
+
+        def designed(pair: WheelRailPair) -> None:
+            pairs["new"] = pair
+            rails_ready("new", pair)
+
+        push(1e9, design, (lp,), designed, "design of the new rails")
+    for rail, pair in list(pairs.items()):
+        rails_ready(rail, pair)
     with _executor(nw, total, ticked) as ex:
-        futs = {ex.submit(build_field, task): key for key, task in field_tasks.items()}
-        fields = {}
-        for f, key in futs.items():
-            for sp, fld in _result(f, f"contact field of the {key[0]} route, {key[1]} rails").items():
-                fields[(*key, sp)] = fld
-            tell(f"field {key[0]}/{key[1]}")
-        # compiled passages (CVODES) are independent: one task per contact field (a route's rails and spacing),
-        # so that each field is compiled once.  Otherwise the passages of a route (both rails, every seed and
-        # spacing: one vehicle at one speed) are integrated together (run_passages: one right-hand-side call
-        # steps all of them), in as many tasks per route as there are workers for it: a batch costs about what
-        # its hardest passage costs alone; with a vertical track a batch runs its passages one after another
-        groups: dict[tuple, list] = {}
-        for i, (key, p) in enumerate(passages):
-            groups.setdefault(key if p.compiled else key[0], []).append((i, key, p))
-        if any(p.compiled for _, p in passages):
-            batches = list(groups.values())
-        else:
-            parts = max(len(m) for m in groups.values()) if spec.vertical_track is not None else -(-nw // len(groups))
-            batches = [m[i::parts] for m in groups.values() for i in range(min(max(parts, 1), len(m)))]
-
-        # the longest simulated batches first (the workers take tasks in order), the critical speeds last: they
-        # run beside the longest batch instead of ahead of it
-        def simulated(batch: list) -> float:
-            return sum(p.case.layout.length / p.speed for _, _, p in batch)
-
-        pass_futs = []
-        for b in sorted(batches, key=simulated, reverse=True):
-            fut = ex.submit(run_passages, tuple(p for _, _, p in b), tuple(fields[k] for _, k, _ in b), tick)
-            pass_futs.append((fut, b[0][1][0], [i for i, _, _ in b]))
-        crit_futs = [ex.submit(run_critical_speed, *a) for a in crit_args] if spec.critical_speed else []
-        done_passages: dict[int, PassageResult] = {}
-        pending = {f: (route, order) for f, route, order in pass_futs}
-        while pending:  # as the batches end, telling their workers' ticks meanwhile (the simulated time)
-            for f in ex.wait(list(pending), 1.0):
-                route, order = pending.pop(f)
-                if not pending:  # the last batch's closing ticks may still be queued
-                    ticks[0] = ticks[1]
-                done_passages.update(zip(order, _result(f, f"passages of the {route} route"), strict=True))
-                for _ in order:
-                    tell(f"passages {route}")
+        running: dict = {}
+        while ready or running:
+            ready.sort(key=lambda job: (-job[0], job[1]))
+            while ready and (ex.capacity is None or len(running) < ex.capacity):
+                _, _, fn, args, then, what = ready.pop(0)
+                running[ex.submit(fn, *args)] = (then, what)
+            finished = [(f, *running.pop(f)) for f in ex.wait(list(running), 1.0)]
+            # the free workers take the next ready tasks before the finished ones' results are read (a field's
+            # takes seconds to unpickle, and its passages are built here)
+            while ready and finished and ex.capacity is not None and len(running) < ex.capacity:
+                ready.sort(key=lambda job: (-job[0], job[1]))
+                _, _, fn, args, then, what = ready.pop(0)
+                running[ex.submit(fn, *args)] = (then, what)
+            for f, then, what in finished:
+                then(_result(f, what))
+                done[0] += 1
+                show(what)
             ex.drain(ticked, ticks[1])
-        results = [done_passages[i] for i in range(len(passages))]  # in the order of the passages
-        critical = []
-        for f in crit_futs:
-            critical.append(_result(f, "critical speed"))
-            tell("critical speed")
+        ticks[0] = ticks[1]
+    results = [done_passages[i] for i in range(len(keys))]  # in the order of the passages
+    critical = [critical[rail] for rail in rails if rail in critical]
     summary = summarise(results, critical, vehicle, spec.friction, spacing, half)
     summary["model"] = spec.model
     summary["lateral_track"] = (
@@ -328,7 +370,7 @@ def _result(future, what: str):
 
 def write_dynamics(run: DynamicsRun, folder: Path) -> None:
     """``dynamics.csv`` and the figures into ``folder``."""
-    run.to_dataframe().to_csv(folder / "dynamics.csv", index=False, float_format="%.6g")
+    write_csv(run.to_dataframe(), folder / "dynamics.csv")
     for route in run.summary["routes"]:
         save(figures.along_track(run.results, route), folder / f"dynamics_along_track_{route}.png")
     save(figures.spread(run.summary), folder / "dynamics_spread.png")

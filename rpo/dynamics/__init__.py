@@ -45,25 +45,29 @@ def bench_cases(pair) -> dict[str, tuple[Callable[[], object], str]]:
     }
     for kmh in (120, 250):
         out[f"dynamics_passage_{kmh}"] = (
-            passage(kmh, "RK45"),
+            passage(kmh, "CVODES"),
             f"one 200 m passage of the full vehicle (Manchester, 4 wheelsets, 17 DOF), {kmh} km/h, through "
-            "route of the CN60 switch panel, low irregularities, RK45 rtol 1e-5, outputs every 5 ms (goal < 5 s)",
+            "route of the CN60 switch panel, low irregularities, the compiled model under CVODES rtol 1e-5 "
+            "(its contact field compiled in the call), outputs every 5 ms (goal < 5 s)",
         )
     out.update(_batch_cases(pair))
-    for method in ("DOP853", "LSODA", "BDF"):
+    for method in ("RK45", "DOP853", "LSODA", "BDF"):
         out[f"dynamics_passage_120_{method}"] = (
             passage(120, method),
-            f"the 120 km/h passage integrated with scipy {method} (same tolerances), for the integrator choice",
+            f"the 120 km/h passage on the numpy model under scipy {method} (same tolerances), for the integrator "
+            "choice",
         )
     return out
 
 
 def _batch_cases(pair) -> dict[str, tuple[Callable[[], object], str]]:
     """Five irregularity seeds of the shipped turnout problem's vehicle (EMU car on the lateral track) over
-    the diverging route's switch panel, one passage at a time (scipy RK45) and integrated together
-    (:func:`~rpo.dynamics.simulate.simulate_batch`); each returns its RHS counts for the figures."""
+    the diverging route's switch panel, one passage at a time (scipy RK45), integrated together
+    (:func:`~rpo.dynamics.simulate.simulate_batch`) and compiled under CVODES one after another; each returns
+    its RHS counts for the figures."""
     import numpy as np
 
+    from rpo.dynamics.compiled import compiled_field
     from rpo.dynamics.lateral_track import LateralTrack
     from rpo.dynamics.model import DynamicsModel
     from rpo.dynamics.simulate import simulate, simulate_batch
@@ -91,6 +95,11 @@ def _batch_cases(pair) -> dict[str, tuple[Callable[[], object], str]]:
         sims = simulate_batch(models, duration)
         return {"figures": {"n_rhs_per_passage": [s.n_rhs for s in sims]}}
 
+    def compiled() -> dict:
+        cf = compiled_field(field)
+        sims = [simulate(m, duration, method="CVODES", field=cf) for m in models]
+        return {"figures": {"n_rhs_per_passage": [s.n_rhs for s in sims]}}
+
     what = (
         "5 seeds (low irregularities) of the EMU car on the lateral track, diverging route at 50 km/h, 60 m "
         f"with the toe at 20 m ({duration:.2f} s each: onto the curved blade, through the switch panel and the lead "
@@ -100,4 +109,8 @@ def _batch_cases(pair) -> dict[str, tuple[Callable[[], object], str]]:
     return {
         "dynamics_batch_diverging_5_one_at_a_time": (one_at_a_time, what + ", one passage after another (simulate)"),
         "dynamics_batch_diverging_5_together": (together, what + ", integrated together (simulate_batch)"),
+        "dynamics_batch_diverging_5_cvodes": (
+            compiled,
+            what.replace("RK45", "the compiled model under CVODES") + ", one after another, the field compiled once",
+        ),
     }

@@ -113,13 +113,16 @@ def test_compiled_jacobian_is_finite_and_right(setting):
 
 
 def test_a_cvodes_passage_agrees_with_rk45(setting):
-    """0.6 s of the EMU car on the lateral track from 0.5 m before the toe onto the curved blade, by CVODES on
-    the compiled model and by RK45 on the numpy model, both at rtol 1e-5 / atol 1e-6: two integrators each
-    holding its local error there, so they agree to the tolerance's order, not to rounding.  Measured on this
-    run: y_w within 0.001 mm, the wheels' peak lateral forces within 0.05 %; asserted 0.01 mm and 0.5 %."""
+    """0.35 s of the EMU car on the lateral track from 0.5 m before the toe until its flange runs against the
+    curved blade (contact angle 1.22 rad, 55 kN), by CVODES on the compiled model and by RK45 on the numpy
+    model, both at rtol 1e-5 / atol 1e-6: two integrators each holding its local error, so they agree to the
+    tolerance's order, not to rounding.  Measured on this run: y_w within 0.0001 mm, the wheels' peak lateral
+    forces within 0.011 %; asserted 0.01 mm and 0.5 % (the order of the accumulated local errors over the
+    flange's kinks, where one integrator may step a kink the other steps across)."""
     model = _models(setting)["emu, lateral track, switch panel"]
-    a = simulate(model, 0.6, method="CVODES")
-    b = simulate(model, 0.6)
+    a = simulate(model, 0.35, method="CVODES")
+    b = simulate(model, 0.35)
+    assert np.nanmax(a.table["flange_angle_left"]) > 1.0  # the flange is on the blade
     assert np.max(np.abs(a.table["y_w"] - b.table["y_w"])) < 0.01
     for side in ("left", "right"):
         peak_a = np.max(np.abs(a.table[f"lateral_force_{side}"]), axis=0)

@@ -4,11 +4,13 @@ CVODES (BDF, Newton iterations on the exact Jacobian).
 :class:`~rpo.dynamics.model.DynamicsModel` evaluates the model with numpy: about 300 array operations a call,
 whose per-call overhead, not their arithmetic, is the cost (``docs/dynamics.md``, section 6).  Here the same
 equations are one CasADi SX expression of the state and time: the track's design alignment and its quintic
-irregularity polynomials, the contact field's bilinear tables (:class:`~rpo.dynamics.tables.ContactField`,
-interval and ``y_w`` node found exactly as the numpy lookup finds them), the two passes of load transfer and
-the saturated creep forces.  CasADi's virtual machine evaluates it, CVODES integrates it with exact
-Jacobians by algorithmic differentiation, and the numpy model stays the reference and gives the outputs
-(:func:`rpo.dynamics.simulate._histories`); ``tests/test_dynamics_compiled.py`` holds the two to 1e-9.
+irregularity polynomials, the contact field's tables (:class:`~rpo.dynamics.tables.ContactField`: the interval
+along ``x`` found as the numpy lookup finds it, linear in ``y_w`` by CasADi's interpolant, the same to rounding),
+the two passes of load transfer and the saturated creep forces.  CasADi's virtual machine evaluates it, CVODES
+integrates it with its exact Jacobian (reverse-mode differentiation), and the numpy model stays the reference and
+gives the outputs (:func:`rpo.dynamics.simulate._histories`); ``tests/test_dynamics_compiled.py`` holds the two
+to 1e-9.  The equations are written twice on purpose: a change to one is a change to the other, and that test
+fails until both agree.
 
 Two guards differ from the numpy model by less than 1e-100 in value, so that the Jacobian stays finite where
 a patch carries no load (``N^(1/3)`` at 0) or has no creepage (``|F|`` at 0).  A wheelset outside the
@@ -26,7 +28,7 @@ from scipy.integrate import solve_ivp
 
 from rpo.contact.materials import GRAVITY
 from rpo.dynamics.model import DynamicsModel
-from rpo.dynamics.tables import N_PATCHES, PATCH_FIELDS, ContactField
+from rpo.dynamics.tables import N_PATCHES, ContactField
 from rpo.dynamics.track import TrackLayout
 from rpo.dynamics.vehicle import Vehicle
 from rpo.errors import SolveError
@@ -36,7 +38,6 @@ __all__ = ["CompiledField", "compiled_field", "compiled_rhs", "cvodes_passage"]
 #: below every physical value: N^(1/3) and |F| are taken of the value plus this [N, N^2]
 _TINY = 1e-300
 _NQ0 = 5  # roll, dz, droll, ddz, delta_r precede the patch quantities (ContactField rows)
-_NPF = len(PATCH_FIELDS)
 
 
 def _linear(name: str, grid: np.ndarray, values: np.ndarray) -> ca.Function:

@@ -1,9 +1,10 @@
 """Time integration of a :class:`~rpo.dynamics.model.DynamicsModel` and the per-wheelset time histories.
 
-scipy's explicit Runge-Kutta pairs are error-controlled; ``RK45`` (Dormand-Prince 5(4)) is the
-default because it was the fastest of the scipy and CasADi integrators for these models at the
-accuracy asked (``scripts/bench.py``, ``docs/dynamics.md``): the contact and suspension stiffnesses
-are moderate (largest eigenvalue ~ 10^3 1/s), so an implicit method's Jacobians do not pay.
+Two ways (``docs/dynamics.md``, section 6): ``method="CVODES"`` integrates the model compiled by
+:mod:`rpo.dynamics.compiled` (variable-order BDF on its exact Jacobian; the passages of ``rpo dynamics``), any
+scipy ``solve_ivp`` method the numpy model (``RK45``, the default here: explicit Dormand-Prince 5(4), error-
+controlled; the reference, and the integrator of a model with a vertical track), and :func:`simulate_batch`
+several passages of the numpy model under RK45 at once.  The outputs are the numpy model's either way.
 """
 
 from __future__ import annotations

@@ -114,8 +114,8 @@ def cases() -> dict[str, tuple[Callable[[], object], str]]:
             check=False,  # exit 3 when the new rails are worse on a criterion: the run is complete all the same
             capture_output=True,
         ),
-        "`rpo dynamics problems/lma_cn60_turnout.yaml` as a user runs it (new process, the rails designed "
-        "in-process, both routes, both rails, 5 seeds, the half-spacing pair, critical speeds; 2 workers; "
+        "`rpo dynamics problems/lma_cn60_turnout.yaml` as a user runs it (new process, the rails designed by a "
+        "worker task, both routes, both rails, 5 seeds, the half-spacing pair, critical speeds; 2 workers; "
         "goal < 60 s on 2 cores)",
     )
     from rpo.problem.life import bench_cases as life_cases

@@ -172,3 +172,20 @@ def test_wheel_off_the_rail_is_a_clear_error():
             WheelRailPair.symmetric(cone_wheel(0.05), narrow, wheelset=Wheelset(flange_back=1000.0)),
             np.array([0.0]),
         )
+
+
+def test_a_roll_guess_finds_the_same_contact():
+    """contact_sweep started from a guess of the rolls (a switch panel's neighbouring station) finds the same
+    root as from its own start: the rolls agree to the iteration's tolerance (gap difference 1e-8 mm over a slope
+    of ~1500 mm/rad: ~1e-11 rad; asserted 1e-9 rad), hence the same contact points and rolling radii."""
+    from pathlib import Path
+
+    from rpo.problem import load_problem
+
+    pair = load_problem(Path(__file__).resolve().parents[1] / "problems" / "lma_cn60_worn.yaml").pair()
+    y_w = np.round(np.arange(-80, 81) * 0.1, 10)
+    cold = contact_sweep(pair, y_w, gap_tolerance=0.1)
+    warm = contact_sweep(pair, y_w, gap_tolerance=0.1, roll_guess=cold.roll + 2e-4 * np.sign(y_w + 0.05))
+    assert np.max(np.abs(warm.roll - cold.roll)) < 1e-9
+    assert np.allclose(warm.y_rail_left, cold.y_rail_left, atol=1e-6)
+    assert np.allclose(warm.delta_r, cold.delta_r, atol=1e-6)

@@ -183,7 +183,7 @@ def test_irregularities_are_their_sum_of_cosines():
     """The samples (from seed-free cos/sin matrices and the angle-sum identity) are the spectrum's sum of
     cosines with the seed's phases, and their derivatives its derivatives: 1e-12 of the amplitude (the two
     sums round differently over 2000 harmonics, ~1e-15 each)."""
-    from rpo.dynamics.track import _HARMONICS, _LAMBDA, _SPECTRA, _WC, _WR
+    from rpo.dynamics.track import _HALF_GAUGE_M, _HARMONICS, _LAMBDA, _SPECTRA, _WC, _WR, _WS
 
     x, values = irregularities(30e3, "low", 5)
     W = np.linspace(2 * np.pi / _LAMBDA[1], 2 * np.pi / _LAMBDA[0], _HARMONICS)
@@ -191,5 +191,14 @@ def test_irregularities_are_their_sum_of_cosines():
     amp = 1e3 * np.sqrt(2.0 * _SPECTRA["low"][0] * _WC**2 / ((W**2 + _WR**2) * (W**2 + _WC**2)) * (W[1] - W[0]))
     arg = x[:, None] * W * 1e-3 + phases[0]
     scale = np.max(np.abs(values[0, 0]))
+    k = W * 1e-3
     assert np.allclose(values[0, 0], np.cos(arg) @ amp, rtol=0, atol=1e-12 * scale)
-    assert np.allclose(values[0, 1], -np.sin(arg) @ (amp * W * 1e-3), rtol=0, atol=1e-12 * scale * 1e-2)
+    assert np.allclose(values[0, 1], -np.sin(arg) @ (amp * k), rtol=0, atol=1e-12 * scale * k[-1])
+    assert np.allclose(values[0, 2], -np.cos(arg) @ (amp * k * k), rtol=0, atol=1e-12 * scale * k[-1] ** 2)
+    # cross level: its own spectrum and phases
+    Sc = (_SPECTRA["low"][1] / _HALF_GAUGE_M**2) * _WC**2 * W**2 / ((W**2 + _WR**2) * (W**2 + _WC**2) * (W**2 + _WS**2))
+    amp_c = np.sqrt(2.0 * Sc * (W[1] - W[0]))
+    arg_c = x[:, None] * k + phases[1]
+    scale_c = np.max(np.abs(values[1, 0]))
+    assert np.allclose(values[1, 0], np.cos(arg_c) @ amp_c, rtol=0, atol=1e-12 * scale_c)
+    assert np.allclose(values[1, 2], -np.cos(arg_c) @ (amp_c * k * k), rtol=0, atol=1e-12 * scale_c * k[-1] ** 2)

@@ -136,7 +136,7 @@ def test_a_cvodes_passage_off_its_tables_fails_clearly(setting):
     wheelset left the contact table, not with CVODES's own message or a wrong answer."""
     model = _models(setting)["emu, lateral track, switch panel"]
     far = replace(model, track=route_layout(200e3, TOE, "diverging", "right", "low", 2, scale=200.0))
-    with pytest.raises(SolveError, match="left the contact table"):
+    with pytest.raises(SolveError, match=r"left the contact table \(y_w = .* tabulated"):
         simulate(far, 0.5, method="CVODES")
 
 
@@ -153,3 +153,18 @@ def test_a_compiled_field_is_shared_only_with_its_own_model(setting):
     field = compiled_field(setting["plain"])
     with pytest.raises(ValueError, match="not the model's"):
         compiled_rhs(models["emu, lateral track, switch panel"], field)
+
+
+def test_a_two_station_field_compiles(setting):
+    """A field of two stations has one interval (a lookup in y_w alone); its compiled right-hand side is the
+    numpy model's as for any field (1e-9, as above)."""
+    from rpo.dynamics.tables import ContactField
+
+    plain = setting["plain"]
+    two = ContactField(np.array([20e3, 25e3]), (plain.sections[0], plain.sections[0]))
+    model = replace(_models(setting)["free wheelset, curve"], contact=two, x0=18e3)
+    f = compiled_rhs(model)
+    rng = np.random.default_rng(2)
+    for s, t in zip(_random_states(model, rng, 10), rng.uniform(0.0, 0.4, 10), strict=True):
+        want = model.rhs(t, s)
+        assert np.allclose(np.asarray(f(t, s)).ravel(), want, rtol=1e-9, atol=1e-9 * np.abs(want).max())

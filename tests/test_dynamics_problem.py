@@ -165,13 +165,13 @@ def test_rpo_dynamics_cli_short_tangent(tmp_path, integrator):
     assert (out / "dynamics_along_track_through.png").is_file()
 
 
-def lowered_rails(lp):
-    """A stand-in design task (module level: picklable for a worker): the problem's rails ground 0.3 mm lower
-    on their whole head."""
+def shifted_rails(lp):
+    """A stand-in design task (module level: picklable for a worker): the problem's rails with their heads moved
+    0.5 mm toward the field side (the contact moves with them)."""
     from rpo.profiles.profile import Profile
 
     pair = lp.pair()
-    rails = [Profile(pair.rail(s).y, pair.rail(s).z - 0.3, "rail", "lowered", side=s) for s in SIDES]
+    rails = [Profile(pair.rail(s).y + 0.5, pair.rail(s).z, "rail", "shifted", side=s) for s in SIDES]
     return pair.with_rails(*rails, keep_placement=True)
 
 
@@ -187,12 +187,13 @@ def test_rails_design_runs_the_design_as_a_task_beside_the_old_rails(tmp_path):
         "irregularities: {seeds: [3, 4]}, critical_speed: false, output_step: 0.01, workers: 2}\n"
     )
     lp, spec, _ = load_dynamics(f)
-    run = solve_dynamics(lp, spec, progress=lambda _m: None, design=lowered_rails)
-    made = {r.passage.rail for r in run.results}
-    assert made == {"old", "new"} and len(run.results) == 4
-    new = next(r for r in run.results if r.passage.rail == "new")
-    assert run.summary["routes"]["through"]["left"]["max_lateral_force_n"]["new"] > 0
-    assert new.passage.case.route == "through"
+    run = solve_dynamics(lp, spec, progress=lambda _m: None, design=shifted_rails)
+    made = sorted((r.passage.rail, r.passage.seed) for r in run.results)
+    assert made == [("new", 3), ("new", 4), ("old", 3), ("old", 4)]
+    by = {(r.passage.rail, r.passage.seed): r.table for r in run.results}
+    # the new passages ran on the designed rails: the rail contact positions moved by the 0.5 mm shift
+    shift = np.nanmedian(by[("new", 3)]["y_rail_left"] - by[("old", 3)]["y_rail_left"])
+    assert abs(abs(shift) - 0.5) < 0.05
     with pytest.raises(SolveError, match="no designed rails"):
         solve_dynamics(lp, spec, progress=lambda _m: None)  # rails: design, but neither rails nor a design task
 

@@ -13,8 +13,9 @@ to 1e-9.  The equations are written twice on purpose: a change to one is a chang
 fails until both agree.
 
 Two guards differ from the numpy model by less than 1e-100 in value, so that the Jacobian stays finite where
-a patch carries no load (``N^(1/3)`` at 0) or has no creepage (``|F|`` at 0).  A wheelset outside the
-tabulated ``y_w`` range is detected after each integration interval (the numpy model then raises).
+a patch carries no load (``N^(1/3)`` at 0) or has no creepage (``|F|`` at 0).  Beyond the tabulated ``y_w``
+the tables extrapolate linearly: a wheelset outside them is caught at the output samples after each
+integration interval (the numpy model then raises its own message), not between two samples.
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ class CompiledField:
         idx = self.index(ca.fmin(ca.fmax(x, f.nodes[0]), f.nodes[-1]))
         k = ca.fmin(ca.floor(idx), f.data.shape[0] - 1)
         s = idx - k
-        both = self.table(ca.vertcat(k, y))
+        both = self.table(ca.vertcat(k, y) if f.data.shape[0] > 1 else y)
         return (1.0 - s) * both[: self.nq] + s * both[self.nq :]
 
 
@@ -83,8 +84,11 @@ def compiled_field(contact: ContactField) -> CompiledField:
     if len(contact.sections) == 1:
         return CompiledField(contact, None, _linear("contact_plain", y, data[0, :, 0, :]), nq)
     values = data.reshape(K, n, 2 * nq)  # end-major: end 0's quantities, then end 1's
-    grid = [np.arange(K, dtype=float), y]
-    table = ca.interpolant("contact_table", "linear", grid, np.moveaxis(values, 2, 0).ravel(order="F"))
+    if K == 1:  # two stations, one interval: a lookup in y_w alone (an interpolant needs two grid points)
+        table = _linear("contact_table", y, values[0])
+    else:
+        grid = [np.arange(K, dtype=float), y]
+        table = ca.interpolant("contact_table", "linear", grid, np.moveaxis(values, 2, 0).ravel(order="F"))
     index = _linear("contact_nodes", contact.nodes, np.arange(contact.nodes.size, dtype=float))
     return CompiledField(contact, index, table, nq)
 

@@ -90,10 +90,11 @@ def irregularities(
     return x, out
 
 
-@lru_cache(maxsize=2)
+@lru_cache(maxsize=1)
 def _harmonics(n: int) -> tuple[np.ndarray, np.ndarray]:
     """``cos(k x)`` and ``sin(k x)`` of the irregularities' harmonics at the ``n`` samples ``x = 0, _STEP, ..``
-    [mm], shape (n, harmonics): shared by every seed over a track of that length."""
+    [mm], shape (n, harmonics): shared by every seed over a track of that length (32 MB each for 200 m; one
+    length kept)."""
     x = _STEP * np.arange(n)
     k = np.linspace(2 * np.pi / _LAMBDA[1], 2 * np.pi / _LAMBDA[0], _HARMONICS) * 1e-3
     arg = x[:, None] * k

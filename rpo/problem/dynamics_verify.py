@@ -145,6 +145,11 @@ class DynamicsRun:
         return pd.concat([r.to_dataframe() for r in self.results], ignore_index=True)
 
 
+#: scheduling priority of a passage task (plus its simulated seconds); the design, fields and critical speeds are
+#: above and below it
+_PASSAGES = 1e3
+
+
 def _routes(spec: DynamicsSpec) -> list[tuple[str, float]]:
     """(route, speed [km/h]) of every route the block runs (one, ``through``, off a turnout)."""
     if isinstance(spec.track, TurnoutTrackSpec):
@@ -232,6 +237,8 @@ def solve_dynamics(
     ticks = [0, PASSAGE_TICKS * len(keys)]  # the passages' progress: ticks told, ticks in all
 
     def show(what: str) -> None:
+        if done[0] == total:  # the last tasks' closing ticks may still be queued
+            ticks[0] = ticks[1]
         share = f", passages {100 * ticks[0] // max(ticks[1], 1)} % simulated" if ticks[0] else ""
         sys.stderr.write(f"\r  dynamics: {done[0]}/{total} tasks done ({what}){share}".ljust(78))
         if done[0] == total:
@@ -287,8 +294,8 @@ def solve_dynamics(
             done_passages.update(zip([i for i, _, _ in group], result, strict=True))
             done[0] += len(group) - 1  # the caller counts one
 
-        push(1e3 + cost, run_passages, (tuple(p for _, _, p in group), tuple(fields[k] for _, k, _ in group), tick),
-             then, f"passages of the {route} route")  # fmt: skip
+        args = (tuple(p for _, _, p in group), tuple(fields[k] for _, k, _ in group), tick)
+        push(_PASSAGES + cost, run_passages, args, then, f"passages of the {route} route")
 
     def rails_ready(rail: str, pair: WheelRailPair) -> None:
         for r, _ in routes:
@@ -317,10 +324,13 @@ def solve_dynamics(
                 _, _, fn, args, then, what = ready.pop(0)
                 running[ex.submit(fn, *args)] = (then, what)
             finished = [(f, *running.pop(f)) for f in ex.wait(list(running), 1.0)]
-            # the free workers take the next ready tasks before the finished ones' results are read (a field's
-            # takes seconds to unpickle, and its passages are built here)
+            # the free workers take the next ready field or passages before the finished ones' results are read
+            # (a field's takes seconds to unpickle, and its passages are built here); a critical speed waits for
+            # them, so that it stays last
+            ready.sort(key=lambda job: (-job[0], job[1]))
             while ready and finished and ex.capacity is not None and len(running) < ex.capacity:
-                ready.sort(key=lambda job: (-job[0], job[1]))
+                if ready[0][0] < _PASSAGES:
+                    break
                 _, _, fn, args, then, what = ready.pop(0)
                 running[ex.submit(fn, *args)] = (then, what)
             for f, then, what in finished:
@@ -328,7 +338,6 @@ def solve_dynamics(
                 done[0] += 1
                 show(what)
             ex.drain(ticked, ticks[1])
-        ticks[0] = ticks[1]
     results = [done_passages[i] for i in range(len(keys))]  # in the order of the passages
     critical = [critical[rail] for rail in rails if rail in critical]
     summary = summarise(results, critical, vehicle, spec.friction, spacing, half)

@@ -495,7 +495,7 @@ class DynamicsSpec(Strict):
     rails: Annotated[
         Literal["stock", "design"] | RunRailsSpec,
         Field(
-            description="stock: the problem's rails only; design: also the rails designed in-process; "
+            description="stock: the problem's rails only; design: also the rails the design problem designs; "
             "{run: folder}: also the rails of a design run"
         ),
     ] = "design"

@@ -114,8 +114,10 @@ def test_batched_metrics_agree_with_one_at_a_time_over_the_blade(diverging):
     thousands of steps the last-digit differences of the batched arithmetic (summation order) can flip an
     accept/reject decision, after which the two runs take different steps: they then agree to the
     integrator's accuracy, not to rounding.  The peak lateral force and mean wear number of every wheel,
-    and the largest y_w, agree within 0.1 % (the local tolerance is rtol 1e-5; the flange peaks, sampled
-    every 5 ms from the dense output, are where the step sequence shows most)."""
+    and the largest y_w, agree within 0.1 % of the passage's largest value (the local tolerance is rtol 1e-5 of
+    the states, so an error scales with the passage's forces, not with a lightly loaded wheel's own peak; the
+    flange peaks, sampled every 5 ms from the dense output, are where the step sequence shows most: measured
+    0.12 % of a rear wheel's own 2.5 kN peak, 0.015 % of the 20 kN largest)."""
     duration = 1.2
     together = simulate_batch(diverging, duration)
     for m, sim in zip(diverging, together, strict=True):
@@ -125,7 +127,7 @@ def test_batched_metrics_agree_with_one_at_a_time_over_the_blade(diverging):
             for name, reduce in (("lateral_force", np.max), ("wear_index", np.mean)):
                 a = reduce(np.abs(sim.table[f"{name}_{side}"]), axis=0)
                 b = reduce(np.abs(alone.table[f"{name}_{side}"]), axis=0)
-                assert np.allclose(a, b, rtol=1e-3)
+                assert np.allclose(a, b, rtol=1e-3, atol=1e-3 * np.max(b))
         assert np.max(np.abs(sim.table["y_w"])) == pytest.approx(np.max(np.abs(alone.table["y_w"])), rel=1e-3)
 
 

@@ -511,9 +511,9 @@ def write_json(path: Path, data: dict[str, Any]) -> None:
     path.write_text(json.dumps(clean(data), indent=2) + "\n")
 
 
-def write_csv(frame: Any, path: Path, digits: int = 6, chunk: int = 20_000) -> None:
-    """Write a pandas table as ``frame.to_csv(path, index=False, float_format=f"%.{digits}g")`` writes it:
-    floats to ``digits`` significant digits, missing values empty, booleans as True/False.
+def write_csv(frame: Any, path: Path, digits: int = 6, chunk: int = 20_000, header: bool = True) -> None:
+    """Write a pandas table as ``frame.to_csv(path, index=False, float_format=f"%.{digits}g", header=header)``
+    writes it: floats to ``digits`` significant digits, missing values empty, booleans as True/False.
 
     Each row is one C-level ``%`` format, about four times faster than pandas' per-value formatter on the
     long-format tables (``dynamics.csv``: 25 million values).  A table whose text cells would need quoting
@@ -526,12 +526,13 @@ def write_csv(frame: Any, path: Path, digits: int = 6, chunk: int = 20_000) -> N
         any(ch in c for ch in ',"\n\r') for c in cols
     )
     if special:
-        frame.to_csv(path, index=False, float_format=f"%.{digits}g")
+        frame.to_csv(path, index=False, float_format=f"%.{digits}g", header=header)
         return
     row = ",".join(f"%.{digits}g" if k == "f" else "%d" if k in "iu" else "%s" for k in kinds)
     floats = "f" in kinds
     with open(path, "w", encoding="utf-8", newline="") as out:
-        out.write(",".join(cols) + "\n")
+        if header:
+            out.write(",".join(cols) + "\n")
         for start in range(0, len(frame), chunk):
             part = frame.iloc[start : start + chunk]
             rows = zip(*(part[c].tolist() for c in frame.columns), strict=True)

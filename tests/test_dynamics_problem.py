@@ -124,7 +124,9 @@ def test_rpo_dynamics_cli_short_tangent(tmp_path, integrator):
     )
     out = tmp_path / "out"
     assert main(["dynamics", str(f), "--out", str(out)]) == 0
+    assert not (out / ".dynamics.csv.rest").exists()  # the rows written beside the figures are in the table
     df = pd.read_csv(out / "dynamics.csv")
+    assert (df.groupby(["seed", "wheelset"]).size() == df.groupby(["seed", "wheelset"]).time.nunique()).all()
     for c in (
         "route",
         "rail",

@@ -131,6 +131,21 @@ def test_a_placeholder_is_never_blended():
     assert g == pytest.approx([0.9, 0.9]) and w == pytest.approx([0.75, 0.25])
 
 
+def test_a_field_crosses_processes_as_its_stations():
+    """The interval tables are derived where a lookup needs them: a pickled field carries its stations only,
+    and the field it unpickles to looks up the same values (here two jumps: four intervals' ends)."""
+    import pickle
+
+    f = ContactField(np.array([0.0, 100.0, 200.0]), (_station(0.9, 30.0), _station(0.03, 10.0), _station(0.0, 0.0)))
+    before = len(pickle.dumps(f))
+    x, y = np.array([10.0, 60.0, 150.0]), np.array([-1.0, 0.3, 1.9])
+    want = f.at(x, y)
+    assert f.data.shape[0] == 4 and len(pickle.dumps(f)) == before  # computed, and not pickled
+    g = pickle.loads(pickle.dumps(f))
+    assert "_intervals" not in vars(g)
+    assert np.array_equal(g.at(x, y), want) and np.array_equal(g.nodes, f.nodes)
+
+
 @pytest.fixture(scope="module")
 def worn_pair():
     from pathlib import Path

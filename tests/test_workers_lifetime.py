@@ -172,3 +172,26 @@ def test_a_dask_scheduler_that_dies_is_cluster_lost_without_a_traceback(tmp_path
             if p is not None:
                 p.kill()
                 p.wait()
+
+
+def _write(path: Path, text: str) -> None:
+    path.write_text(text)
+
+
+def _fail() -> None:
+    raise ValueError("no figure")
+
+
+def test_beside_runs_alongside_and_reports_a_failure(tmp_path):
+    """`beside` runs its function in another process while the block runs: its file is there after the block;
+    its failure is an RpoError naming what it was, after the block's own work is done."""
+    from rpo.errors import RpoError
+    from rpo.problem.workers import beside
+
+    with beside("writing the note", _write, tmp_path / "note.txt", "beside"):
+        (tmp_path / "main.txt").write_text("main")
+    assert (tmp_path / "note.txt").read_text() == "beside"
+    with pytest.raises(RpoError, match="drawing the figures failed"):
+        with beside("drawing the figures", _fail):
+            (tmp_path / "still.txt").write_text("done")
+    assert (tmp_path / "still.txt").is_file()

@@ -43,3 +43,14 @@ def test_write_csv_leaves_cells_that_need_quoting_to_pandas(tmp_path):
     write_csv(df, tmp_path / "fast.csv")
     assert (tmp_path / "fast.csv").read_bytes() == (tmp_path / "pandas.csv").read_bytes()
     assert pd.read_csv(tmp_path / "fast.csv")["route"][3] == 'a "quoted", route'
+
+
+def test_write_csv_without_header_continues_a_table(tmp_path):
+    """A table written in two parts, the second without its header (``rpo dynamics`` writes the last rows in
+    another process), is the whole table's bytes; also for a table left to pandas."""
+    for df in (_table(), _table(50).assign(route='a "quoted", route')):
+        df.to_csv(tmp_path / "pandas.csv", index=False, float_format="%.6g")
+        write_csv(df.iloc[:1234], tmp_path / "head.csv")
+        write_csv(df.iloc[1234:], tmp_path / "rest.csv", header=False)
+        joined = (tmp_path / "head.csv").read_bytes() + (tmp_path / "rest.csv").read_bytes()
+        assert joined == (tmp_path / "pandas.csv").read_bytes()

@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
-from rpo.contact.pair import WheelRailPair, wheelset_to_track
+from rpo.contact.pair import WheelPlacement, WheelRailPair, wheelset_to_track
 from rpo.errors import ContactError
 from rpo.profiles.profile import Profile, Side
 from rpo.track import SIDES, RailPlacement, side_sign
@@ -244,13 +244,23 @@ class _Side:
 
 
 def _side(pair: WheelRailPair, side: Side) -> _Side:
-    wheel = pair.wheel(side)
+    y, Yp, Zp = _wheel_samples(pair.wheel(side), pair.wheel_placement(side))
+    return _Side(side, _rail_table(pair, side), y, Yp, Zp, int(round(COARSE_STEP / FINE_STEP)))
+
+
+@lru_cache(maxsize=8)
+def _wheel_samples(wheel: Profile, placement: WheelPlacement) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The wheel from its field end to its flange tip every ``FINE_STEP``: wheel-frame ``y`` and the samples
+    in the wheelset frame (read-only; cached: the stations of a switch panel, or a rail population, sweep
+    the same wheel)."""
     probe = np.linspace(wheel.y_min, wheel.y_max, 4001)
     tip = float(probe[int(np.argmax(wheel.height(probe)))])
     n = int(np.floor((tip - wheel.y_min) / FINE_STEP)) + 1
     y = wheel.y_min + FINE_STEP * np.arange(n)
-    Yp, Zp = pair.wheel_placement(side).to_wheelset(y, wheel.height(y))
-    return _Side(side, _rail_table(pair, side), y, Yp, Zp, int(round(COARSE_STEP / FINE_STEP)))
+    Yp, Zp = placement.to_wheelset(y, wheel.height(y))
+    for a in (y, Yp, Zp):
+        a.setflags(write=False)
+    return y, Yp, Zp
 
 
 # -- the solver ----------------------------------------------------------------------------------------
@@ -327,11 +337,13 @@ def _candidates(s: _Side, y_w: np.ndarray, roll: np.ndarray, tolerance: float) -
 def _best(s: _Side, cand: np.ndarray, y_w: np.ndarray, roll: np.ndarray):
     """Refine all candidates (-1 = none); the least refined gap and its wheel coordinate, plus all of them."""
     valid = cand >= 0
-    g, yb, _ = _refine(s, np.where(valid, cand, cand[:, :1]), y_w, roll)
-    g = np.where(valid, g, np.inf)
+    r, j = np.nonzero(valid)  # only the candidates that exist (most rows have one of MAX_POINTS)
+    g, yb = np.full(cand.shape, np.inf), np.full(cand.shape, np.nan)
+    gr, yr, _ = _refine(s, cand[r, j][:, None], y_w[r], roll[r])
+    g[r, j], yb[r, j] = gr[:, 0], yr[:, 0]
     k = np.argmin(g, axis=1)
     rows = np.arange(y_w.size)
-    return g[rows, k], yb[rows, k], g, np.where(valid, yb, np.nan)
+    return g[rows, k], yb[rows, k], g, yb
 
 
 def _droll(s: _Side, pair: WheelRailPair, y_wheel: np.ndarray, y_w: np.ndarray, roll: np.ndarray) -> np.ndarray:
@@ -401,17 +413,16 @@ def contact_sweep(
             if roll_guess is not None:
                 guess = np.asarray(roll_guess, dtype=float)
                 guess = guess if has_zero else np.append(guess, 0.0)
-            phi = _solve_roll(pair, sides, yw_all, gap_tolerance, max_iterations, guess)
+            phi, res = _solve_roll(pair, sides, yw_all, gap_tolerance, max_iterations, guess)
         except _RollNotConverged:
             # a gap valley narrower than the coarse pass (a sharp designed gauge corner at a steep contact
             # angle) makes the least gap jump as the roll changes: search every position again with a
             # coarse pass DENSE_FACTOR times finer, so that every valley is seen
             sides = {sd: replace(s, stride=max(s.stride // DENSE_FACTOR, 1)) for sd, s in sides.items()}
-            phi = _solve_roll(pair, sides, yw_all, gap_tolerance, max_iterations)
+            phi, res = _solve_roll(pair, sides, yw_all, gap_tolerance, max_iterations)
     else:
         phi = np.zeros_like(yw_all)
-    cands = {sd: _candidates(sides[sd], yw_all, phi, gap_tolerance) for sd in SIDES}
-    res = {sd: _best(sides[sd], cands[sd], yw_all, phi) for sd in SIDES}
+        res = {sd: _best(sides[sd], _candidates(sides[sd], yw_all, phi, gap_tolerance), yw_all, phi) for sd in SIDES}
     lift = {sd: -res[sd][0] for sd in SIDES}  # height of the wheelset centre that makes each wheel touch
     z_w = 0.5 * (lift["left"] + lift["right"])
     pts = {sd: _points(pair, sides[sd], res[sd], yw_all, phi, lift[sd], gap_tolerance) for sd in SIDES}
@@ -455,8 +466,9 @@ def _solve_roll(
     tolerance: float,
     max_iterations: int,
     guess: np.ndarray | None = None,
-) -> np.ndarray:
-    """Roll angle at which both wheels touch: the root of ``F = g_left - g_right`` [rad].
+) -> tuple[np.ndarray, dict]:
+    """Roll angle at which both wheels touch: the root of ``F = g_left - g_right`` [rad], and each side's
+    :func:`_best` result there (the last iterate's, which is the converged roll's).
 
     Each iteration takes the global least gap of each wheel (coarse pass over
     the whole wheel, then refinement), so the contact may move freely along
@@ -476,13 +488,21 @@ def _solve_roll(
     if guess is None and y_w.size > 24:
         sub = np.unique(np.concatenate([np.arange(0, y_w.size, 8), [y_w.size - 1]]))
         order = np.argsort(y_w[sub])
-        first = _solve_roll(pair, sides, y_w[sub], tolerance, max_iterations)
+        first, _ = _solve_roll(pair, sides, y_w[sub], tolerance, max_iterations)
         roll = np.interp(y_w, y_w[sub][order], first[order])
     lo = np.full_like(y_w, -np.inf)
     hi = np.full_like(y_w, np.inf)
     last_r = np.full_like(y_w, np.nan)  # previous iterate and its F (secant slope)
     last_F = np.full_like(y_w, np.nan)
     active = np.arange(y_w.size)
+    n = y_w.size
+    kept = {sd: (np.empty(n), np.empty(n), np.empty((n, MAX_POINTS)), np.empty((n, MAX_POINTS))) for sd in SIDES}
+
+    def keep(res: dict, done: np.ndarray) -> None:
+        for sd in SIDES:
+            for whole, part in zip(kept[sd], res[sd], strict=True):
+                whole[active[done]] = part[done]
+
     for _ in range(max_iterations):
         yw, rl = y_w[active], roll[active]
         res = {sd: _best(sides[sd], _candidates(sides[sd], yw, rl, tolerance), yw, rl) for sd in SIDES}
@@ -510,9 +530,10 @@ def _solve_roll(
         mid = 0.5 * (np.where(bracketed, a, 0.0) + np.where(bracketed, b, 0.0))
         new = np.where(bracketed & outside, mid, new)
         roll[active] = np.where(done, rl, new)
+        keep(res, done)
         active = active[~done]
         if active.size == 0:
-            return roll
+            return roll, kept
     if np.all(np.isfinite(lo[active]) & np.isfinite(hi[active])):
         for _ in range(BISECTIONS):
             yw, rl = y_w[active], 0.5 * (lo[active] + hi[active])
@@ -523,9 +544,10 @@ def _solve_roll(
             closed = (hi[active] - lo[active] <= ROLL_RESOLUTION) & (np.abs(F) < CORNER_JUMP)
             done = (np.abs(F) < ROLL_TOLERANCE) | closed
             roll[active] = rl
+            keep(res, done)
             active = active[~done]
             if active.size == 0:
-                return roll
+                return roll, kept
     k = int(active[0])
     raise _RollNotConverged(
         f"roll iteration did not converge at y_w = {y_w[k]:.3f} mm (the least-gap point keeps "

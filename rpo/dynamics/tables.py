@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -392,8 +393,6 @@ class ContactField:
 
     x: np.ndarray
     sections: tuple[SectionTable, ...]
-    data: np.ndarray = field(init=False, repr=False)
-    nodes: np.ndarray = field(init=False, repr=False)
     y0: float = field(init=False)
     step: float = field(init=False)
 
@@ -404,20 +403,43 @@ class ContactField:
                 raise SolveError("dynamics tables", "all stations must be tabulated on one y_w grid")
         if len(self.x) != len(self.sections) or np.any(np.diff(self.x) <= 0):
             raise SolveError("dynamics tables", "station positions must be increasing, one per station")
+        object.__setattr__(self, "y0", float(grid[0]))
+        object.__setattr__(self, "step", float(grid[1] - grid[0]))
+
+    @cached_property
+    def _intervals(self) -> tuple[np.ndarray, np.ndarray]:
+        """The interval ends (intervals, y_w nodes, 2 ends, quantities) and the nodes along ``x`` [mm].
+
+        Derived from the stations where a lookup first needs them, and not pickled (:meth:`__getstate__`):
+        a field crosses between processes as its stations, a third of the bytes."""
         secs = self.sections if len(self.sections) > 1 else self.sections * 2
         xs = self.x if len(self.sections) > 1 else np.array([0.0, 1.0])
-        data, nodes = [], [float(xs[0])]
+        parts, nodes = [], [float(xs[0])]
         for k, (a, b) in enumerate(zip(secs[:-1], secs[1:], strict=True)):
-            parts = _interval_ends(a, b)
-            data += parts
-            if len(parts) == 2:  # a contact jump: the interval's halves
+            ends = _interval_ends(a, b)
+            parts += ends
+            if len(ends) == 2:  # a contact jump: the interval's halves
                 nodes.append(0.5 * float(xs[k] + xs[k + 1]))
             nodes.append(float(xs[k + 1]))
         # (intervals, y_w nodes, 2 ends, quantities): a lookup gathers both ends of a node's quantities at once
-        object.__setattr__(self, "data", np.ascontiguousarray(np.stack(data).transpose(0, 3, 1, 2)))
-        object.__setattr__(self, "nodes", np.asarray(nodes))
-        object.__setattr__(self, "y0", float(grid[0]))
-        object.__setattr__(self, "step", float(grid[1] - grid[0]))
+        data = np.empty((len(parts), parts[0].shape[2], 2, parts[0].shape[1]))
+        for i, e in enumerate(parts):
+            data[i] = e.transpose(2, 0, 1)
+        return data, np.asarray(nodes)
+
+    @property
+    def data(self) -> np.ndarray:
+        """Both ends of every interval's quantities, shape (intervals, y_w nodes, 2, nq) (rows as in
+        :meth:`SectionTable.stacked`); an interval holding a contact jump is two intervals (its halves)."""
+        return self._intervals[0]
+
+    @property
+    def nodes(self) -> np.ndarray:
+        """The intervals' ends along ``x`` [mm]: the stations, and the middle of an interval that jumps."""
+        return self._intervals[1]
+
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if k != "_intervals"}
 
     @property
     def n_patches(self) -> int:

@@ -175,7 +175,11 @@ def build_field(task: FieldTask) -> dict[float | None, ContactField]:
     out = {}
     for sp, d in spacing.items():
         keep = np.isclose(fine.x[:, None] - case.toe, panel_stations(d, case.geometry)[None, :], atol=1e-6).any(axis=1)
-        out[sp] = ContactField(fine.x[keep], tuple(s for s, k in zip(fine.sections, keep, strict=True) if k))
+        out[sp] = (
+            fine
+            if keep.all()
+            else ContactField(fine.x[keep], tuple(s for s, k in zip(fine.sections, keep, strict=True) if k))
+        )
     return out
 
 

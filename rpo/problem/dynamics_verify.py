@@ -17,6 +17,7 @@ time and the passage's columns), ``dynamics_along_track_<route>.png`` (old vs ne
 from __future__ import annotations
 
 import itertools
+import shutil
 import sys
 import time
 from collections.abc import Callable
@@ -50,7 +51,7 @@ from rpo.errors import ContactError, ProblemFileError, RpoError, SolveError
 from rpo.plotting import save
 from rpo.problem.loader import LoadedProblem
 from rpo.problem.schema import CurveTrackSpec, DynamicsSpec, RunRailsSpec, TurnoutTrackSpec
-from rpo.problem.workers import InProcess, LocalProcesses, tick
+from rpo.problem.workers import InProcess, LocalProcesses, beside, tick
 from rpo.rundir import write_csv
 from rpo.track import SIDES
 
@@ -377,9 +378,27 @@ def _result(future, what: str):
         raise SolveError("dynamics", f"{what}: {e}") from e
 
 
+#: the share of dynamics.csv's rows written beside the figures (both processes end together: measured, the
+#: figures take as long as 45 % of the rows)
+_ROWS_BESIDE = 0.3
+
+
 def write_dynamics(run: DynamicsRun, folder: Path) -> None:
-    """``dynamics.csv`` and the figures into ``folder``."""
-    write_csv(run.to_dataframe(), folder / "dynamics.csv")
+    """``dynamics.csv`` and the figures into ``folder``: a forked process draws the figures and writes the
+    last rows of the table while this one writes the first."""
+    frame = run.to_dataframe()
+    cut = len(frame) - int(_ROWS_BESIDE * len(frame))
+    table, rest = folder / "dynamics.csv", folder / ".dynamics.csv.rest"
+    with beside("drawing the dynamics figures", _figures_and_rows, run, folder, frame.iloc[cut:], rest):
+        write_csv(frame.iloc[:cut], table)
+    with open(table, "ab") as out, open(rest, "rb") as tail:
+        shutil.copyfileobj(tail, out)
+    rest.unlink()
+
+
+def _figures_and_rows(run: DynamicsRun, folder: Path, rows: pd.DataFrame, path: Path) -> None:
+    """The figures of :func:`write_dynamics`, and ``rows`` of its table into ``path`` (no header)."""
+    write_csv(rows, path, header=False)
     for route in run.summary["routes"]:
         save(figures.along_track(run.results, route), folder / f"dynamics_along_track_{route}.png")
     save(figures.spread(run.summary), folder / "dynamics_spread.png")

@@ -22,10 +22,20 @@ import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, CancelledError, Future, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
+from contextlib import contextmanager
 
 from rpo.errors import RpoError
 
-__all__ = ["tick", "ClusterLost", "ClusterUnreachable", "InProcess", "LocalProcesses", "DaskCluster", "die_with_parent"]
+__all__ = [
+    "tick",
+    "ClusterLost",
+    "ClusterUnreachable",
+    "InProcess",
+    "LocalProcesses",
+    "DaskCluster",
+    "beside",
+    "die_with_parent",
+]
 
 #: how long a Dask scheduler may take to answer the first connection [s]: a scheduler that is up answers in
 #: milliseconds, a wrong host or port otherwise costs distributed's default of 30 s before "timed out"
@@ -135,6 +145,39 @@ def die_with_parent(parent: int) -> None:
         os.kill(os.getpid(), signal.SIGTERM)
 
     threading.Thread(target=watch, name="rpo-parent-watchdog", daemon=True).start()
+
+
+def _beside_main(parent: int, fn, args: tuple) -> None:
+    """In the process of :func:`beside`: the parent handles SIGINT; die with it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    die_with_parent(parent)
+    fn(*args)
+
+
+@contextmanager
+def beside(what: str, fn, *args):
+    """Run ``fn(*args)`` in a forked process while the ``with`` block runs in this one (e.g. draw the figures
+    while the table is written: two cores, half the wall time).
+
+    Where processes cannot be forked, ``fn`` runs after the block, here.  When the block raises, the process
+    is ended; when ``fn`` fails (its traceback is on stderr), :class:`RpoError` names ``what``.
+    """
+    if "fork" not in multiprocessing.get_all_start_methods():
+        yield
+        fn(*args)
+        return
+    proc = multiprocessing.get_context("fork").Process(target=_beside_main, args=(os.getpid(), fn, args))
+    proc.start()
+    try:
+        yield
+    except BaseException:
+        proc.terminate()
+        proc.join()
+        raise
+    proc.join()
+    if proc.exitcode != 0:
+        raise RpoError(f"{what} failed in its process (exit code {proc.exitcode}; its traceback is above)")
 
 
 def _worker_init(ticks, parent: int) -> None:

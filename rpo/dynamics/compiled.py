@@ -41,10 +41,18 @@ _TINY = 1e-300
 _NQ0 = 5  # roll, dz, droll, ddz, delta_r precede the patch quantities (ContactField rows)
 
 
+def _values(values: np.ndarray) -> memoryview:
+    """Interpolant values for CasADi, whose layout is the output index fastest, then the grid dimensions in
+    their order: ``values`` (..., m) in C order with the grid dimensions reversed.  A memoryview of the array
+    crosses into CasADi without a copy in Python, 2.5 times faster than the array (measured: 10 million values
+    in 0.7 s)."""
+    return memoryview(np.ascontiguousarray(values, dtype=float).reshape(-1))
+
+
 def _linear(name: str, grid: np.ndarray, values: np.ndarray) -> ca.Function:
     """A CasADi linear interpolant on a 1-D ``grid`` of ``values`` (len(grid), m)."""
     values = np.asarray(values, dtype=float).reshape(len(grid), -1)
-    return ca.interpolant(name, "linear", [np.asarray(grid, dtype=float)], values.ravel(order="C").tolist())
+    return ca.interpolant(name, "linear", [np.asarray(grid, dtype=float)], _values(values))
 
 
 def _integer_grid(name: str, values: np.ndarray) -> ca.Function:
@@ -56,7 +64,7 @@ def _integer_grid(name: str, values: np.ndarray) -> ca.Function:
 class CompiledField:
     """A :class:`~rpo.dynamics.tables.ContactField` as CasADi interpolants (built once, shared by the passages
     over it): ``index`` maps ``x`` to the fractional node index, ``table`` gives both interval ends of every
-    quantity at (interval, ``y_w``), linear in ``y_w`` between the grid nodes."""
+    quantity at (``y_w``, interval), linear in ``y_w`` between the grid nodes."""
 
     field: ContactField
     index: ca.Function | None
@@ -72,7 +80,7 @@ class CompiledField:
         idx = self.index(ca.fmin(ca.fmax(x, f.nodes[0]), f.nodes[-1]))
         k = ca.fmin(ca.floor(idx), f.data.shape[0] - 1)
         s = idx - k
-        both = self.table(ca.vertcat(k, y) if f.data.shape[0] > 1 else y)
+        both = self.table(ca.vertcat(y, k) if f.data.shape[0] > 1 else y)
         return (1.0 - s) * both[: self.nq] + s * both[self.nq :]
 
 
@@ -86,10 +94,8 @@ def compiled_field(contact: ContactField) -> CompiledField:
     values = data.reshape(K, n, 2 * nq)  # end-major: end 0's quantities, then end 1's
     if K == 1:  # two stations, one interval: a lookup in y_w alone (an interpolant needs two grid points)
         table = _linear("contact_table", y, values[0])
-    else:
-        grid = [np.arange(K, dtype=float), y]
-        # a list crosses into CasADi a third faster than an array (measured, 9 million values in 0.55 s)
-        table = ca.interpolant("contact_table", "linear", grid, np.moveaxis(values, 2, 0).ravel(order="F").tolist())
+    else:  # on (y_w, interval): the field's own layout, (interval, y_w, quantity) in C order
+        table = ca.interpolant("contact_table", "linear", [y, np.arange(K, dtype=float)], _values(values))
     index = _linear("contact_nodes", contact.nodes, np.arange(contact.nodes.size, dtype=float))
     return CompiledField(contact, index, table, nq)
 

@@ -22,7 +22,7 @@ from rpo.dynamics.model import DynamicsModel, stack_models
 from rpo.errors import SolveError
 from rpo.track import SIDES
 
-__all__ = ["COLUMNS", "Simulation", "simulate", "simulate_batch"]
+__all__ = ["COLUMNS", "CVODES_RTOL", "Simulation", "simulate", "simulate_batch"]
 
 #: per wheel and patch slot k (the slots of rpo.dynamics.tables, in their order): wear number T gamma [N],
 #: normal force [N], contact angle [rad], Hertz semi-axes along the rolling direction and laterally [mm];
@@ -168,13 +168,20 @@ def _histories(model: DynamicsModel, t: np.ndarray, states: np.ndarray) -> dict:
     return out
 
 
+#: CVODES's relative tolerance on the shipped passages: the EN 14363 metrics of three of them (worn rails
+#: through and diverging, designed rails diverging; seed 1) are within 0.04 % of an rtol 1e-7 solution at
+#: 3e-5, as at 1e-5 (0.05 %), with 17-20 % fewer right-hand sides; at 1e-4 the difference grows to 0.33 %
+#: (docs/dynamics.md, section 6)
+CVODES_RTOL = 3e-5
+
+
 def simulate(
     model: DynamicsModel,
     duration: float,
     initial: np.ndarray | None = None,
     output_step: float = 0.005,
     method: str = "RK45",
-    rtol: float = 1e-5,
+    rtol: float | None = None,
     atol: float = 1e-6,
     max_step: float = 0.01,
     progress: Callable[[float], None] | None = None,
@@ -197,7 +204,8 @@ def simulate(
         vertical track) or a scipy ``solve_ivp`` method (``RK45``, ``DOP853``, ``LSODA``, ``BDF``, ...) on the
         numpy model.
     rtol, atol : float
-        Relative and absolute error tolerances of the integrator (``atol`` in mm, rad and per s).
+        Relative and absolute error tolerances of the integrator (``atol`` in mm, rad and per s); ``rtol``
+        defaults to :data:`CVODES_RTOL` for ``CVODES``, 1e-5 otherwise.
     max_step : float
         Largest time step [s], so that track features shorter than ``V max_step`` are not stepped over.
     progress : callable, optional
@@ -219,6 +227,8 @@ def simulate(
     if s0.shape != (model.n_state,):
         raise ValueError(f"initial state has {s0.size} values, the model has {model.n_state}")
     t_out = np.arange(0.0, duration + 0.5 * output_step, output_step)
+    if rtol is None:
+        rtol = CVODES_RTOL if method == "CVODES" else 1e-5
     if method == "CVODES":
         t0 = time.perf_counter()
         states, n_rhs = cvodes_passage(model, t_out, rtol, atol, max_step, field, s0, progress=progress)

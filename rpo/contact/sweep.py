@@ -187,7 +187,8 @@ class _RailTable:
     def _index(self, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         u = (Y - self.Y0) * (1.0 / self.step)
         i = u.astype(np.intp)
-        np.clip(i, 0, self.Z.size - 2, out=i)
+        np.maximum(i, 0, out=i)  # np.clip's Python overhead is most of the cost of these small arrays
+        np.minimum(i, self.Z.size - 2, out=i)
         return i, u - i
 
     def height(self, Y: np.ndarray) -> np.ndarray:
@@ -292,15 +293,15 @@ def _refine(
     yw, rl = y_w[:, None, None], roll[:, None, None]
     for half, stride in _LEVELS:
         offs = np.arange(-half, half + 1, stride)
-        ii = np.clip(idx[..., None] + offs, 0, last)
+        ii = np.minimum(np.maximum(idx[..., None] + offs, 0), last)
         g, _, _ = _gap(s, s.Yp[ii], s.Zp[ii], yw, rl)
         idx = np.take_along_axis(ii, np.argmin(g, axis=-1)[..., None], axis=-1)[..., 0]
-    i0 = np.clip(idx, 1, last - 1)
+    i0 = np.minimum(np.maximum(idx, 1), last - 1)
     trio = i0[..., None] + np.array([-1, 0, 1])
     g, _, _ = _gap(s, s.Yp[trio], s.Zp[trio], yw, rl)
     gm, g0, gp = g[..., 0], g[..., 1], g[..., 2]
     den = gm - 2.0 * g0 + gp
-    t = np.clip(0.5 * (gm - gp) / np.where(den > 1e-14, den, np.inf), -1.0, 1.0)
+    t = np.minimum(np.maximum(0.5 * (gm - gp) / np.where(den > 1e-14, den, np.inf), -1.0), 1.0)
     return g0 - 0.25 * (gm - gp) * t, s.y[i0] + t * FINE_STEP, idx
 
 

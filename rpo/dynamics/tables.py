@@ -212,15 +212,17 @@ def _match_bands(yk: np.ndarray, gap: np.ndarray, band: np.ndarray, prev: np.nda
 
 
 def _hold(v: np.ndarray, have: np.ndarray, default: np.ndarray) -> np.ndarray:
-    """Hold the nearest valid value along the grid where a slot is unused (so interpolation stays on it)."""
+    """Hold the nearest valid value along the grid (the last axis) where a slot is unused (so interpolation
+    stays on it); ``default`` where it is used nowhere."""
     if not have.any():
         return default.copy()
-    idx = np.arange(v.size)
+    idx = np.arange(have.size)
     valid = idx[have]
-    nearest = valid[np.clip(np.searchsorted(valid, idx), 0, valid.size - 1)]
-    prev = valid[np.clip(np.searchsorted(valid, idx) - 1, 0, valid.size - 1)]
+    after = np.searchsorted(valid, idx)
+    nearest = valid[np.minimum(after, valid.size - 1)]
+    prev = valid[np.maximum(after - 1, 0)]
     pick = np.where(np.abs(prev - idx) < np.abs(nearest - idx), prev, nearest)
-    return np.where(have, v, v[pick])
+    return np.where(have, v, v[..., pick])
 
 
 def section_table(
@@ -311,6 +313,7 @@ def section_table(
             "b1": b1,
             "y_rail": pts.y_rail,
         }
+        stack = np.stack([np.broadcast_to(values[key], slot.shape) for key in PATCH_FIELDS])  # (quantity, n, point)
         rows = np.arange(n)
         for k in range(N_PATCHES):
             sel = slot == k
@@ -318,12 +321,8 @@ def section_table(
             col = np.argmax(sel, axis=1)
             present[si, k] = have
             ywheel[si, k] = _hold(pts.y_wheel[rows, col], have, pts.y_wheel[:, 0])
-            for q, key in enumerate(PATCH_FIELDS):
-                v = np.asarray(values[key])[rows, col]
-                if key == "weight":
-                    out[q, si, k] = np.where(have, np.nan_to_num(v), 0.0)
-                else:
-                    out[q, si, k] = _hold(v, have, np.asarray(values[key])[:, 0])
+            out[:, si, k] = _hold(stack[:, rows, col], have, stack[:, :, 0])
+            out[_WEIGHT, si, k] = np.where(have, np.nan_to_num(stack[_WEIGHT, rows, col]), 0.0)
         wsum = out[_WEIGHT, si].sum(axis=0)
         out[_WEIGHT, si] /= np.where(wsum > 0, wsum, 1.0)
     grad = lambda v: np.gradient(v, y_w)  # noqa: E731

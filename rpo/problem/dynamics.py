@@ -44,10 +44,11 @@ def load_dynamics(path: Path | str) -> tuple[LoadedProblem, DynamicsSpec, str]:
 
 
 def design_rails(lp: LoadedProblem) -> WheelRailPair:
-    """Task: the wheelset on the rails the design problem ``lp`` designs (``rails: design``)."""
+    """Task: the wheelset on the rails the design problem ``lp`` designs (``rails: design``): its design and
+    rigid verification, without the loaded verification, which reports on the rails but does not shape them."""
     from rpo.problem.run import solve
 
-    return solve(lp, progress=lambda _m: None).design.new_pair()
+    return solve(lp, progress=lambda _m: None, loaded=False).design.new_pair()
 
 
 def run_dynamics(path: Path | str, out: Path | None = None, progress=print) -> tuple[DynamicsRun, Path]:

@@ -47,7 +47,7 @@ def bench_cases(pair) -> dict[str, tuple[Callable[[], object], str]]:
         out[f"dynamics_passage_{kmh}"] = (
             passage(kmh, "CVODES"),
             f"one 200 m passage of the full vehicle (Manchester, 4 wheelsets, 17 DOF), {kmh} km/h, through "
-            "route of the CN60 switch panel, low irregularities, the compiled model under CVODES rtol 1e-5 "
+            "route of the CN60 switch panel, low irregularities, the compiled model under CVODES rtol 3e-5 "
             "(its contact field compiled in the call), outputs every 5 ms (goal < 5 s)",
         )
     out.update(_batch_cases(pair))
@@ -111,6 +111,7 @@ def _batch_cases(pair) -> dict[str, tuple[Callable[[], object], str]]:
         "dynamics_batch_diverging_5_together": (together, what + ", integrated together (simulate_batch)"),
         "dynamics_batch_diverging_5_cvodes": (
             compiled,
-            what.replace("RK45", "the compiled model under CVODES") + ", one after another, the field compiled once",
+            what.replace("RK45 rtol 1e-5", "the compiled model under CVODES rtol 3e-5")
+            + ", one after another, the field compiled once",
         ),
     }

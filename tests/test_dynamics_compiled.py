@@ -114,11 +114,12 @@ def test_compiled_jacobian_is_finite_and_right(setting):
 
 def test_a_cvodes_passage_agrees_with_rk45(setting):
     """0.35 s of the EMU car on the lateral track from 0.5 m before the toe until its flange runs against the
-    curved blade (contact angle 1.22 rad, 55 kN), by CVODES on the compiled model and by RK45 on the numpy
-    model, both at rtol 1e-5 / atol 1e-6: two integrators each holding its local error, so they agree to the
-    tolerance's order, not to rounding.  Measured on this run: y_w within 0.0001 mm, the wheels' peak lateral
-    forces within 0.011 %; asserted 0.01 mm and 0.5 % (the order of the accumulated local errors over the
-    flange's kinks, where one integrator may step a kink the other steps across)."""
+    curved blade (contact angle 1.22 rad, 55 kN), by CVODES on the compiled model at its shipped tolerance
+    (CVODES_RTOL 3e-5) and by RK45 on the numpy model at rtol 1e-5, both atol 1e-6: two integrators each holding
+    its local error, so they agree to the tolerances' order, not to rounding.  Measured on this run: y_w within
+    0.0001 mm, the wheels' peak lateral forces within 0.019 %; asserted 0.01 mm and 0.5 % (the order of the
+    accumulated local errors over the flange's kinks, where one integrator may step a kink the other steps
+    across)."""
     model = _models(setting)["emu, lateral track, switch panel"]
     a = simulate(model, 0.35, method="CVODES")
     b = simulate(model, 0.35)
@@ -168,3 +169,29 @@ def test_a_two_station_field_compiles(setting):
     for s, t in zip(_random_states(model, rng, 10), rng.uniform(0.0, 0.4, 10), strict=True):
         want = model.rhs(t, s)
         assert np.allclose(np.asarray(f(t, s)).ravel(), want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
+
+
+def test_an_interpolant_is_the_same_table_whichever_way_its_values_cross(monkeypatch):
+    """The table crosses into CasADi as a memoryview, or as a list where the binding refuses one: the same
+    interpolant, on a 2-D grid (y, interval) of 3 outputs, at nodes and between them."""
+    import casadi as ca
+
+    import rpo.dynamics.compiled as compiled
+
+    rng = np.random.default_rng(1)
+    y, k = np.linspace(-2.0, 2.0, 9), np.arange(4.0)
+    values = rng.normal(size=(k.size, y.size, 3))  # (interval, y, output): C order, grid reversed
+    fast = compiled._interpolant("t", [y, k], values)
+    real = ca.interpolant
+
+    def refuse(name, kind, grid, v):
+        if isinstance(v, memoryview):
+            raise NotImplementedError("Wrong number or type of arguments")
+        return real(name, kind, grid, v)
+
+    monkeypatch.setattr(compiled.ca, "interpolant", refuse)
+    slow = compiled._interpolant("t", [y, k], values)
+    for yy, kk in ((0.5, 2.0), (-1.3, 1.0), (2.0, 3.0)):
+        assert np.array_equal(np.asarray(fast([yy, kk])), np.asarray(slow([yy, kk])))
+    j = 4  # a node: the values themselves
+    assert np.allclose(np.asarray(fast([y[j], 2.0])).ravel(), values[2, j])

@@ -182,16 +182,48 @@ def _fail() -> None:
     raise ValueError("no figure")
 
 
-def test_beside_runs_alongside_and_reports_a_failure(tmp_path):
+def _vanish() -> None:
+    os._exit(3)
+
+
+def _slow(path: Path) -> None:
+    time.sleep(3.0)
+    path.write_text("too late")
+
+
+def test_beside_runs_alongside_and_raises_its_failure_here(tmp_path):
     """`beside` runs its function in another process while the block runs: its file is there after the block;
-    its failure is an RpoError naming what it was, after the block's own work is done."""
+    its exception is raised here after the block's own work is done; a process that vanishes is an RpoError
+    naming what it was doing."""
     from rpo.errors import RpoError
     from rpo.problem.workers import beside
 
     with beside("writing the note", _write, tmp_path / "note.txt", "beside"):
         (tmp_path / "main.txt").write_text("main")
     assert (tmp_path / "note.txt").read_text() == "beside"
-    with pytest.raises(RpoError, match="drawing the figures failed"):
+    with pytest.raises(ValueError, match="no figure"):
         with beside("drawing the figures", _fail):
             (tmp_path / "still.txt").write_text("done")
     assert (tmp_path / "still.txt").is_file()
+    with pytest.raises(RpoError, match="drawing the figures failed in its process .exit code 3"):
+        with beside("drawing the figures", _vanish):
+            pass
+
+
+def test_beside_ends_its_process_when_the_block_fails(tmp_path):
+    """A failing block, or an interrupt while the block waits for the process, ends the process at once: it
+    writes nothing afterwards."""
+    from rpo.problem.workers import beside
+
+    import threading
+
+    with pytest.raises(KeyError):
+        with beside("writing late", _slow, tmp_path / "late.txt"):
+            raise KeyError("the block failed")
+    # Ctrl-C while the block waits for the process
+    threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT)).start()
+    with pytest.raises(KeyboardInterrupt):
+        with beside("writing late", _slow, tmp_path / "later.txt"):
+            pass
+    time.sleep(3.5)
+    assert not (tmp_path / "late.txt").exists() and not (tmp_path / "later.txt").exists()

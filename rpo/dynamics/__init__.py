@@ -54,8 +54,8 @@ def bench_cases(pair) -> dict[str, tuple[Callable[[], object], str]]:
     for method in ("RK45", "DOP853", "LSODA", "BDF"):
         out[f"dynamics_passage_120_{method}"] = (
             passage(120, method),
-            f"the 120 km/h passage on the numpy model under scipy {method} (same tolerances), for the integrator "
-            "choice",
+            f"the 120 km/h passage on the numpy model under scipy {method} (rtol 1e-5, atol 1e-6), for the "
+            "integrator choice",
         )
     return out
 

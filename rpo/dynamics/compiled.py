@@ -41,18 +41,22 @@ _TINY = 1e-300
 _NQ0 = 5  # roll, dz, droll, ddz, delta_r precede the patch quantities (ContactField rows)
 
 
-def _values(values: np.ndarray) -> memoryview:
-    """Interpolant values for CasADi, whose layout is the output index fastest, then the grid dimensions in
-    their order: ``values`` (..., m) in C order with the grid dimensions reversed.  A memoryview of the array
-    crosses into CasADi without a copy in Python, 2.5 times faster than the array (measured: 10 million values
-    in 0.7 s)."""
-    return memoryview(np.ascontiguousarray(values, dtype=float).reshape(-1))
+def _interpolant(name: str, grid: list[np.ndarray], values: np.ndarray) -> ca.Function:
+    """A CasADi linear interpolant on ``grid`` of ``values`` (..., m): CasADi's layout is the output index
+    fastest, then the grid dimensions in their order, so ``values`` is in C order with the grid dimensions
+    reversed.  A memoryview of the array crosses into CasADi without a copy in Python, 2.5 times faster than the
+    array (measured: 10 million values in 0.7 s); a CasADi whose binding refuses it takes a list."""
+    flat = np.ascontiguousarray(values, dtype=float).reshape(-1)
+    grid = [np.asarray(g, dtype=float) for g in grid]
+    try:
+        return ca.interpolant(name, "linear", grid, memoryview(flat))
+    except NotImplementedError:  # SWIG's "wrong number or type of arguments"
+        return ca.interpolant(name, "linear", grid, flat.tolist())
 
 
 def _linear(name: str, grid: np.ndarray, values: np.ndarray) -> ca.Function:
     """A CasADi linear interpolant on a 1-D ``grid`` of ``values`` (len(grid), m)."""
-    values = np.asarray(values, dtype=float).reshape(len(grid), -1)
-    return ca.interpolant(name, "linear", [np.asarray(grid, dtype=float)], _values(values))
+    return _interpolant(name, [grid], np.asarray(values, dtype=float).reshape(len(grid), -1))
 
 
 def _integer_grid(name: str, values: np.ndarray) -> ca.Function:
@@ -95,7 +99,7 @@ def compiled_field(contact: ContactField) -> CompiledField:
     if K == 1:  # two stations, one interval: a lookup in y_w alone (an interpolant needs two grid points)
         table = _linear("contact_table", y, values[0])
     else:  # on (y_w, interval): the field's own layout, (interval, y_w, quantity) in C order
-        table = ca.interpolant("contact_table", "linear", [y, np.arange(K, dtype=float)], _values(values))
+        table = _interpolant("contact_table", [y, np.arange(K, dtype=float)], values)
     index = _linear("contact_nodes", contact.nodes, np.arange(contact.nodes.size, dtype=float))
     return CompiledField(contact, index, table, nq)
 

@@ -147,12 +147,22 @@ def die_with_parent(parent: int) -> None:
     threading.Thread(target=watch, name="rpo-parent-watchdog", daemon=True).start()
 
 
-def _beside_main(parent: int, fn, args: tuple) -> None:
-    """In the process of :func:`beside`: the parent handles SIGINT; die with it."""
+def _beside_main(parent: int, report, fn, args: tuple) -> None:
+    """In the process of :func:`beside`: the parent handles SIGINT and SIGHUP; die with it; send the parent
+    ``fn``'s exception (or None), which the parent raises as its own."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
     die_with_parent(parent)
-    fn(*args)
+    try:
+        fn(*args)
+    except BaseException as e:  # noqa: BLE001 - every failure is the parent's to report
+        try:
+            report.send(e)
+        except Exception:  # an exception that does not pickle: its type and text
+            report.send(RpoError(f"{type(e).__name__}: {e}"))
+        raise SystemExit(1) from None
+    report.send(None)
 
 
 @contextmanager
@@ -160,24 +170,36 @@ def beside(what: str, fn, *args):
     """Run ``fn(*args)`` in a forked process while the ``with`` block runs in this one (e.g. draw the figures
     while the table is written: two cores, half the wall time).
 
-    Where processes cannot be forked, ``fn`` runs after the block, here.  When the block raises, the process
-    is ended; when ``fn`` fails (its traceback is on stderr), :class:`RpoError` names ``what``.
+    ``fn``'s exception is raised here after the block, as if ``fn`` had run here; a process that ends without
+    a word (killed) is an :class:`RpoError` naming ``what``.  When the block raises or is interrupted, also while
+    waiting for the process, the process is ended first.  Off Linux, ``fn`` runs after the block, here (fork is
+    not safe on macOS).
     """
-    if "fork" not in multiprocessing.get_all_start_methods():
+    if not sys.platform.startswith("linux"):
         yield
         fn(*args)
         return
-    proc = multiprocessing.get_context("fork").Process(target=_beside_main, args=(os.getpid(), fn, args))
+    ctx = multiprocessing.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_beside_main, args=(os.getpid(), send, fn, args), daemon=True)
     proc.start()
+    send.close()
     try:
         yield
-    except BaseException:
+        try:
+            outcome = receive.recv()
+        except EOFError:  # the process ended without a word
+            proc.join()
+            outcome = RpoError(f"{what} failed in its process (exit code {proc.exitcode})")
+        proc.join()
+    except BaseException:  # the block failed, or an interrupt came, also while waiting
         proc.terminate()
         proc.join()
         raise
-    proc.join()
-    if proc.exitcode != 0:
-        raise RpoError(f"{what} failed in its process (exit code {proc.exitcode}; its traceback is above)")
+    finally:
+        receive.close()
+    if outcome is not None:
+        raise outcome
 
 
 def _worker_init(ticks, parent: int) -> None:

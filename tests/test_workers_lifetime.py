@@ -213,9 +213,9 @@ def test_beside_runs_alongside_and_raises_its_failure_here(tmp_path):
 def test_beside_ends_its_process_when_the_block_fails(tmp_path):
     """A failing block, or an interrupt while the block waits for the process, ends the process at once: it
     writes nothing afterwards."""
-    from rpo.problem.workers import beside
-
     import threading
+
+    from rpo.problem.workers import beside
 
     with pytest.raises(KeyError):
         with beside("writing late", _slow, tmp_path / "late.txt"):

@@ -29,7 +29,7 @@ from scipy.integrate import solve_ivp
 
 from rpo.contact.materials import GRAVITY
 from rpo.dynamics.model import DynamicsModel
-from rpo.dynamics.tables import N_PATCHES, ContactField
+from rpo.dynamics.tables import COMMON_FIELDS, N_PATCHES, ContactField
 from rpo.dynamics.track import TrackLayout
 from rpo.dynamics.vehicle import Vehicle
 from rpo.errors import SolveError
@@ -38,7 +38,7 @@ __all__ = ["CompiledField", "compiled_field", "compiled_rhs", "cvodes_passage"]
 
 #: below every physical value: N^(1/3) and |F| are taken of the value plus this [N, N^2]
 _TINY = 1e-300
-_NQ0 = 5  # roll, dz, droll, ddz, delta_r precede the patch quantities (ContactField rows)
+_NQ0 = len(COMMON_FIELDS)  # the wheelset quantities precede the patch quantities in ContactField rows
 
 
 def _interpolant(name: str, grid: list[np.ndarray], values: np.ndarray) -> ca.Function:

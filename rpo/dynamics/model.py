@@ -17,7 +17,7 @@ import numpy as np
 from rpo.contact.materials import GRAVITY
 from rpo.dynamics.creep import creep_forces
 from rpo.dynamics.lateral_track import LateralTrack
-from rpo.dynamics.tables import N_PATCHES, PATCH_FIELDS, ContactField, FieldStack
+from rpo.dynamics.tables import COMMON_FIELDS, N_PATCHES, PATCH_FIELDS, ContactField, FieldStack
 from rpo.dynamics.track import LayoutStack, TrackLayout, TrackState, chord
 from rpo.dynamics.vehicle import ModelKind, Vehicle
 from rpo.dynamics.vertical import VerticalTrack
@@ -34,7 +34,7 @@ def _part(tr: TrackState, which: slice | np.ndarray) -> TrackState:
 
 _SIGN = np.array([1.0, -1.0])[:, None, None, None]  # side sign, shape (2 sides, 1 slot, 1 wheelset, 1 batch)
 _SIDE = _SIGN[:, 0]  # shape (2 sides, 1 wheelset, 1 batch)
-_NQ0 = 5  # roll, dz, droll, ddz, delta_r precede the patch quantities in ContactField rows
+_NQ0 = len(COMMON_FIELDS)  # the wheelset quantities precede the patch quantities in ContactField rows
 
 
 @dataclass(frozen=True)

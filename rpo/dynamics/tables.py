@@ -35,6 +35,7 @@ from rpo.stress import contact_modulus, hertz, share_load, wheel_rail_curvatures
 from rpo.track import SIDES
 
 __all__ = [
+    "COMMON_FIELDS",
     "DEFAULT_SPACING",
     "N_PATCHES",
     "PATCH_FIELDS",
@@ -50,6 +51,8 @@ __all__ = [
 
 #: per-patch quantities, in the order of :attr:`SectionTable.patches` (axis 0)
 PATCH_FIELDS = ("weight", "gamma", "r", "lat", "a1", "b1", "y_rail", "c11", "c22", "c23", "c33")
+#: the wheelset quantities that precede the patch quantities in a table's rows (:meth:`SectionTable.stacked`)
+COMMON_FIELDS = ("roll", "dz", "droll", "ddz", "delta_r")
 #: the patch slots of a wheel: body (running/stock rail, switch blade) and band (field side, gauge side)
 PATCH_NAMES = ("rail_0", "rail_1", "blade_0", "blade_1")
 N_PATCHES = len(PATCH_NAMES)
@@ -111,10 +114,10 @@ class SectionTable:
     level: float
 
     def stacked(self) -> np.ndarray:
-        """All tabulated quantities as one array, shape (5 + 2 N_PATCHES len(PATCH_FIELDS), n)."""
+        """All tabulated quantities as one array, shape (len(COMMON_FIELDS) + 2 N_PATCHES len(PATCH_FIELDS), n)."""
         return np.concatenate(
             [
-                np.stack([self.roll, self.dz, self.droll, self.ddz, self.delta_r]),
+                np.stack([getattr(self, f) for f in COMMON_FIELDS]),
                 self.patches.reshape(-1, self.y_w.size),
             ]
         )
@@ -355,13 +358,14 @@ def _interval_ends(a: SectionTable, b: SectionTable) -> list[np.ndarray]:
     """
     n = a.y_w.size
     shape = (len(PATCH_FIELDS), 2, N_PATCHES, n)
-    pa, pb = a.stacked()[5:].reshape(shape).copy(), b.stacked()[5:].reshape(shape).copy()
+    nc = len(COMMON_FIELDS)
+    pa, pb = a.stacked()[nc:].reshape(shape).copy(), b.stacked()[nc:].reshape(shape).copy()
     only_a = a.present & ~b.present
     only_b = b.present & ~a.present
     geo = np.arange(len(PATCH_FIELDS)) != _WEIGHT
     pb[geo] = np.where(only_a, pa[geo], pb[geo])
     pa[geo] = np.where(only_b, pb[geo], pa[geo])
-    ca, cb = a.stacked()[:5], b.stacked()[:5]
+    ca, cb = a.stacked()[:nc], b.stacked()[:nc]
 
     def end(common: np.ndarray, patches: np.ndarray) -> np.ndarray:
         return np.concatenate([common, patches.reshape(-1, n)])

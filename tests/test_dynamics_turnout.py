@@ -3,6 +3,7 @@ physical contacts (matched by body and position, never blended with another cont
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ import pytest
 from rpo.contact.sweep import contact_sweep
 from rpo.dynamics.tables import _JUMP, N_PATCHES, PATCH_FIELDS, ContactField, SectionTable
 from rpo.dynamics.turnout import CN60_NO12, CURVATURE_RAMP, route_layout, switch_panel, switch_rail_profile
-from rpo.dynamics.verify import FieldTask, TrackCase, build_field
+from rpo.dynamics.verify import FieldTask, TrackCase, build_field, contact_field_for
 from rpo.problem.loader import load_problem
 from rpo.profiles import generators as gen
 from rpo.track import parse_cant
@@ -158,14 +159,18 @@ def worn_pair():
 @pytest.mark.parametrize("route", ["through", "diverging"])
 def test_switch_field_patches_are_physical_contacts(worn_pair, route):
     """On the worn CN60 switch (either route, 200 mm and 400 mm stations, y_w every 0.5 mm): the coarse
-    field's stations are the fine one's; wherever a slot holds a contact at both ends of an interval it is
-    the same contact (moved <= the jump threshold on the wheel) or the interval is split at a contact jump;
-    between stations no patch's contact angle leaves the range of its own ends."""
+    field's stations are the fine one's, and the coarse field is exactly the one built at its spacing alone
+    (its contacts continue along its own stations: a run's verdict does not depend on its convergence pair);
+    wherever a slot holds a contact at both ends of an interval it is the same contact (moved <= the jump
+    threshold on the wheel) or the interval is split at a contact jump; between stations no patch's contact
+    angle leaves the range of its own ends."""
     y_w = np.round(np.arange(-12, 13) * 0.5, 10)
     case = TrackCase(route_layout(200e3, 100e3, route, "right"), "turnout", 100e3, "right", route)
     fields = build_field(FieldTask("old", worn_pair, case, y_w, 54.6e3, (400.0, 200.0)))
     fine, coarse = fields[200.0], fields[400.0]
     assert set(coarse.x) <= set(fine.x) and len(fine.x) > 1.8 * len(coarse.x)
+    alone = contact_field_for(worn_pair, replace(case, spacing=400.0), y_w, 54.6e3)
+    assert np.array_equal(coarse.data, alone.data) and np.array_equal(coarse.nodes, alone.nodes)
     S = fine.sections
     for k in range(len(S) - 1):
         a, b = S[k], S[k + 1]

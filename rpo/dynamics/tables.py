@@ -44,8 +44,10 @@ __all__ = [
     "FieldStack",
     "SectionTable",
     "contact_field",
+    "contact_fields",
     "panel_stations",
     "route_field",
+    "route_fields",
     "section_table",
 ]
 
@@ -177,7 +179,7 @@ def _track_bands(yk: np.ndarray, gap: np.ndarray, centre: int) -> np.ndarray:
     return band
 
 
-def _match_bands(yk: np.ndarray, gap: np.ndarray, band: np.ndarray, prev: np.ndarray, had: np.ndarray) -> np.ndarray:
+def _match_bands(yk: np.ndarray, band: np.ndarray, prev: np.ndarray, had: np.ndarray) -> np.ndarray:
     """Re-assign one body's bands to continue the previous station's contacts (same body, nearest position).
 
     ``prev`` (2, n) wheel positions and ``had`` (2, n) presence of the body's bands at the previous station.
@@ -228,6 +230,151 @@ def _hold(v: np.ndarray, have: np.ndarray, default: np.ndarray) -> np.ndarray:
     return np.where(have, v, v[..., pick])
 
 
+@dataclass(frozen=True)
+class _StationPoints:
+    """One station's contacts before they continue a neighbouring station's: the sweep's wheelset quantities and,
+    per side and *tracked* slot (body * 2 + band by continuity along the ``y_w`` grid, :func:`_track_bands`), the
+    patch quantities of the point there.  :func:`_continue` matches the slots to a previous station's, so one
+    sweep serves every chain of stations it belongs to (the station spacings of a field and its convergence pair).
+
+    ``values`` (2, N_PATCHES, len(PATCH_FIELDS), n): the point's quantities (weight: its force [N], 0 where the slot
+    has no point); ``have`` (2, N_PATCHES, n): the slot has a point; ``y_wheel`` (2, N_PATCHES, n) its wheel
+    position [mm]; ``fallback`` (2, len(PATCH_FIELDS), n) and ``fallback_y`` (2, n): the side's first point's, what
+    a slot used nowhere on the grid holds.
+    """
+
+    name: str
+    y_w: np.ndarray
+    roll: np.ndarray
+    dz: np.ndarray
+    delta_r: np.ndarray
+    level: float
+    values: np.ndarray
+    have: np.ndarray
+    y_wheel: np.ndarray
+    fallback: np.ndarray
+    fallback_y: np.ndarray
+
+
+def _station_points(
+    pair: WheelRailPair,
+    y_w: np.ndarray,
+    wheel_load: float,
+    name: str,
+    modulus: float | None,
+    poisson: float,
+    blade: dict[Side, Callable[[np.ndarray], np.ndarray]] | None,
+    roll_guess: np.ndarray | None,
+) -> _StationPoints:
+    """The contact sweep of one station and its points' patch quantities (:func:`section_table`'s parameters;
+    ``roll_guess`` [rad] starts the roll iteration)."""
+    y_w = np.asarray(y_w, dtype=float)
+    h = np.diff(y_w)
+    if y_w.size < 5 or not np.allclose(h, h[0], rtol=1e-9, atol=1e-12) or np.min(np.abs(y_w)) > 1e-9:
+        raise SolveError("dynamics tables", "the y_w grid must be uniform, with at least 5 points, and contain 0")
+    E = contact_modulus() if modulus is None else modulus
+    table = contact_sweep(pair, y_w, gap_tolerance=GAP_TOLERANCE, roll_guess=roll_guess)
+    n = y_w.size
+    centre = int(np.argmin(np.abs(y_w)))
+    rows = np.arange(n)
+    values = np.zeros((2, N_PATCHES, len(PATCH_FIELDS), n))
+    have = np.zeros((2, N_PATCHES, n), dtype=bool)
+    ywheel = np.zeros((2, N_PATCHES, n))
+    fallback = np.zeros((2, len(PATCH_FIELDS), n))
+    fallback_y = np.zeros((2, n))
+    for si, side in enumerate(SIDES):
+        pts = table.points(side)
+        wheel, rail = pair.wheel(side), pair.rail(side)
+        valid = np.isfinite(pts.y_wheel)
+        on_blade = blade[side](pts.y_rail) & valid if blade and side in blade else np.zeros_like(valid)
+        slot = np.full(valid.shape, -1, dtype=int)  # tracked slot of each point: body * 2 + band
+        for body, mask in enumerate((valid & ~on_blade, on_blade)):
+            band = _track_bands(np.where(mask, pts.y_wheel, np.nan), pts.gap, centre)
+            slot = np.where(band >= 0, 2 * body + band, slot)
+        used = slot >= 0
+        yw_, yr_ = np.where(used, pts.y_wheel, 0.0), np.where(used, pts.y_rail, 0.0)
+        A, B = wheel_rail_curvatures(
+            np.where(used, pts.r, 1.0), wheel.slope(yw_), wheel.curvature(yw_), rail.curvature(yr_)
+        )
+        A = np.where(used, A, 1.0)
+        B = np.where(used, np.maximum(B, _CONFORMAL_B * A), 1.0)
+        a1, b1, K = np.ones_like(A), np.ones_like(A), np.ones_like(A)
+        hz = hertz(A[used], B[used], 1.0, E)  # only the points that exist (most rows have one of four)
+        a1[used], b1[used], K[used] = hz.a, hz.b, 1.0 / hz.approach**1.5  # N = K delta^1.5
+        _, forces = share_load(wheel_load, np.where(used, pts.gap, np.nan), K)
+        Y, _ = pair.rail_placement(side).to_track(yr_, np.where(used, pts.z_rail, 0.0))
+        c11, c22, c23, c33 = kalker_coefficients(a1, b1, poisson)
+        quantities = {
+            "c11": c11,
+            "c22": c22,
+            "c23": c23,
+            "c33": c33,
+            "weight": forces,
+            "gamma": pts.gamma,
+            "r": pts.r,
+            "lat": Y - y_w[:, None],
+            "a1": a1,
+            "b1": b1,
+            "y_rail": pts.y_rail,
+        }
+        stack = np.stack([np.broadcast_to(quantities[key], slot.shape) for key in PATCH_FIELDS])  # (q, n, point)
+        fallback[si], fallback_y[si] = stack[:, :, 0], pts.y_wheel[:, 0]
+        for k in range(N_PATCHES):
+            sel = slot == k
+            col = np.argmax(sel, axis=1)
+            have[si, k] = sel.any(axis=1)
+            ywheel[si, k] = pts.y_wheel[rows, col]
+            values[si, k] = stack[:, rows, col]
+            values[si, k, _WEIGHT] = np.where(have[si, k], np.nan_to_num(stack[_WEIGHT, rows, col]), 0.0)
+    return _StationPoints(
+        name, y_w.copy(), table.roll, table.dz, table.delta_r, float(table.z_w[0] - table.dz[0]),
+        values, have, ywheel, fallback, fallback_y,
+    )  # fmt: skip
+
+
+def _continue(points: _StationPoints, previous: SectionTable | None) -> SectionTable:
+    """The table of a station whose contacts continue those of ``previous`` (the neighbouring station of its
+    chain, or none): each body's bands re-assigned to the nearest previous contact (:func:`_match_bands`), the
+    geometry of a slot held where it has no contact, the weights shared out."""
+    n = points.y_w.size
+    rows = np.arange(n)
+    out = np.zeros((len(PATCH_FIELDS), 2, N_PATCHES, n))
+    present = np.zeros((2, N_PATCHES, n), dtype=bool)
+    ywheel = np.zeros((2, N_PATCHES, n))
+    for si in range(2):
+        for body in range(2):
+            sl = slice(2 * body, 2 * body + 2)
+            have = points.have[si, sl].T  # (n, 2): the body's tracked bands
+            band = np.where(have, np.arange(2), -1)
+            if previous is not None:
+                yk = np.where(have, points.y_wheel[si, sl].T, np.nan)
+                band = _match_bands(yk, band, previous.y_wheel[si, sl], previous.present[si, sl])
+            for j in range(2):
+                k = 2 * body + j
+                sel = band == j
+                col = 2 * body + np.argmax(sel, axis=1)  # the tracked slot that continues as slot k
+                present[si, k] = sel.any(axis=1)
+                ywheel[si, k] = _hold(points.y_wheel[si, col, rows], present[si, k], points.fallback_y[si])
+                out[:, si, k] = _hold(points.values[si, col, :, rows].T, present[si, k], points.fallback[si])
+                out[_WEIGHT, si, k] = np.where(present[si, k], points.values[si, col, _WEIGHT, rows], 0.0)
+        wsum = out[_WEIGHT, si].sum(axis=0)
+        out[_WEIGHT, si] /= np.where(wsum > 0, wsum, 1.0)
+    grad = lambda v: np.gradient(v, points.y_w)  # noqa: E731
+    return SectionTable(
+        points.name,
+        points.y_w,
+        points.roll,
+        points.dz,
+        grad(points.roll),
+        grad(points.dz),
+        points.delta_r,
+        out,
+        present,
+        ywheel,
+        points.level,
+    )
+
+
 def section_table(
     pair: WheelRailPair,
     y_w: np.ndarray,
@@ -257,91 +404,15 @@ def section_table(
     blade : dict side -> callable, optional
         ``blade[side](y_rail) -> bool array``: which rail points lie on the switch blade (default: none).
     previous : SectionTable, optional
-        The neighbouring station, whose contacts this station's continue (slot matching in ``x``).
+        The neighbouring station, whose contacts this station's continue (slot matching in ``x``); its rolls
+        start the roll iteration (the same root, found in fewer iterations).
 
     Returns
     -------
     SectionTable
     """
-    y_w = np.asarray(y_w, dtype=float)
-    h = np.diff(y_w)
-    if y_w.size < 5 or not np.allclose(h, h[0], rtol=1e-9, atol=1e-12) or np.min(np.abs(y_w)) > 1e-9:
-        raise SolveError("dynamics tables", "the y_w grid must be uniform, with at least 5 points, and contain 0")
-    E = contact_modulus() if modulus is None else modulus
-    # the neighbouring station's rolls start the roll iteration (the same root, found in fewer iterations)
     guess = previous.roll if previous is not None else None
-    table = contact_sweep(pair, y_w, gap_tolerance=GAP_TOLERANCE, roll_guess=guess)
-    n = y_w.size
-    centre = int(np.argmin(np.abs(y_w)))
-    out = np.zeros((len(PATCH_FIELDS), 2, N_PATCHES, n))
-    present = np.zeros((2, N_PATCHES, n), dtype=bool)
-    ywheel = np.zeros((2, N_PATCHES, n))
-    for si, side in enumerate(SIDES):
-        pts = table.points(side)
-        wheel, rail = pair.wheel(side), pair.rail(side)
-        valid = np.isfinite(pts.y_wheel)
-        on_blade = blade[side](pts.y_rail) & valid if blade and side in blade else np.zeros_like(valid)
-        # slot of each point: body * 2 + band
-        slot = np.full(valid.shape, -1, dtype=int)
-        for body, mask in enumerate((valid & ~on_blade, on_blade)):
-            yk = np.where(mask, pts.y_wheel, np.nan)
-            band = _track_bands(yk, pts.gap, centre)
-            if previous is not None:
-                sl = slice(2 * body, 2 * body + 2)
-                band = _match_bands(yk, pts.gap, band, previous.y_wheel[si, sl], previous.present[si, sl])
-            slot = np.where(band >= 0, 2 * body + band, slot)
-        used = slot >= 0
-        yw_, yr_ = np.where(used, pts.y_wheel, 0.0), np.where(used, pts.y_rail, 0.0)
-        A, B = wheel_rail_curvatures(
-            np.where(used, pts.r, 1.0), wheel.slope(yw_), wheel.curvature(yw_), rail.curvature(yr_)
-        )
-        A = np.where(used, A, 1.0)
-        B = np.where(used, np.maximum(B, _CONFORMAL_B * A), 1.0)
-        a1, b1, K = np.ones_like(A), np.ones_like(A), np.ones_like(A)
-        hz = hertz(A[used], B[used], 1.0, E)  # only the points that exist (most rows have one of four)
-        a1[used], b1[used], K[used] = hz.a, hz.b, 1.0 / hz.approach**1.5  # N = K delta^1.5
-        _, forces = share_load(wheel_load, np.where(used, pts.gap, np.nan), K)
-        Y, _ = pair.rail_placement(side).to_track(yr_, np.where(used, pts.z_rail, 0.0))
-        c11, c22, c23, c33 = kalker_coefficients(a1, b1, poisson)
-        values = {
-            "c11": c11,
-            "c22": c22,
-            "c23": c23,
-            "c33": c33,
-            "weight": forces,
-            "gamma": pts.gamma,
-            "r": pts.r,
-            "lat": Y - y_w[:, None],
-            "a1": a1,
-            "b1": b1,
-            "y_rail": pts.y_rail,
-        }
-        stack = np.stack([np.broadcast_to(values[key], slot.shape) for key in PATCH_FIELDS])  # (quantity, n, point)
-        rows = np.arange(n)
-        for k in range(N_PATCHES):
-            sel = slot == k
-            have = sel.any(axis=1)
-            col = np.argmax(sel, axis=1)
-            present[si, k] = have
-            ywheel[si, k] = _hold(pts.y_wheel[rows, col], have, pts.y_wheel[:, 0])
-            out[:, si, k] = _hold(stack[:, rows, col], have, stack[:, :, 0])
-            out[_WEIGHT, si, k] = np.where(have, np.nan_to_num(stack[_WEIGHT, rows, col]), 0.0)
-        wsum = out[_WEIGHT, si].sum(axis=0)
-        out[_WEIGHT, si] /= np.where(wsum > 0, wsum, 1.0)
-    grad = lambda v: np.gradient(v, y_w)  # noqa: E731
-    return SectionTable(
-        name,
-        y_w.copy(),
-        table.roll,
-        table.dz,
-        grad(table.roll),
-        grad(table.dz),
-        table.delta_r,
-        out,
-        present,
-        ywheel,
-        float(table.z_w[0] - table.dz[0]),
-    )
+    return _continue(_station_points(pair, y_w, wheel_load, name, modulus, poisson, blade, guess), previous)
 
 
 def _interval_ends(a: SectionTable, b: SectionTable) -> list[np.ndarray]:
@@ -583,12 +654,42 @@ def contact_field(
 
     ``blades`` (one per station, optional): the blade classifier of each station's rails.
     """
+    return contact_fields(pairs, x, y_w, wheel_load, names, blades)[0]
+
+
+def contact_fields(
+    pairs: Sequence[WheelRailPair],
+    x: Sequence[float],
+    y_w: np.ndarray,
+    wheel_load: float,
+    names: Sequence[str] | None = None,
+    blades: Sequence[dict | None] | None = None,
+    chains: Sequence[Sequence[int]] | None = None,
+) -> list[ContactField]:
+    """Several fields over subsets of one set of stations, each station swept once.
+
+    ``chains``: per field the indices of its stations into ``pairs`` (increasing; default one field of all).
+    Each field's contacts continue from station to station along its own chain, so a field is the same as
+    :func:`contact_field` of its stations alone: the stations are swept chain by chain, the first chain's
+    from its own previous station and a later chain's new stations from their previous station in that chain
+    (their roll iteration's start).
+    """
     names = list(names) if names is not None else [f"station {i}" for i in range(len(pairs))]
     blades = list(blades) if blades is not None else [None] * len(pairs)
-    tables: list[SectionTable] = []
-    for p, nm, bl in zip(pairs, names, blades, strict=True):
-        tables.append(section_table(p, y_w, wheel_load, nm, blade=bl, previous=tables[-1] if tables else None))
-    return ContactField(np.asarray(x, dtype=float), tuple(tables))
+    chains = [list(c) for c in chains] if chains is not None else [list(range(len(pairs)))]
+    x = np.asarray(x, dtype=float)
+    points: dict[int, _StationPoints] = {}
+    fields = []
+    for chain in chains:
+        tables: list[SectionTable] = []
+        for i in chain:
+            previous = tables[-1] if tables else None
+            if i not in points:
+                guess = previous.roll if previous is not None else None
+                points[i] = _station_points(pairs[i], y_w, wheel_load, names[i], None, 0.28, blades[i], guess)
+            tables.append(_continue(points[i], previous))
+        fields.append(ContactField(x[chain], tuple(tables)))
+    return fields
 
 
 def panel_stations(spacing: float, geometry: SwitchGeometry = CN60_NO12) -> np.ndarray:
@@ -615,8 +716,29 @@ def route_field(
     diverging route the left rail (the curved blade against the straight stock rail); the stock rail
     leaves the route's gauge line by ``x^2 / 2R`` in both views.  Stations every ``spacing`` [mm].
     """
-    xs = panel_stations(spacing, geometry)
+    return route_fields(pair, side, toe, y_w, wheel_load, (spacing,), geometry)[0]
+
+
+def route_fields(
+    pair: WheelRailPair,
+    side: Side,
+    toe: float,
+    y_w: np.ndarray,
+    wheel_load: float,
+    spacings: Sequence[float],
+    geometry: SwitchGeometry = CN60_NO12,
+) -> list[ContactField]:
+    """:func:`route_field` at each of ``spacings`` [mm], every station swept once: each field the same as
+    :func:`route_field` at its spacing alone (the coarsest spacing's stations are swept first)."""
+    order = sorted(range(len(spacings)), key=lambda i: -spacings[i])
+    at = [panel_stations(spacings[i], geometry) for i in order]
+    xs = at[0]
+    for s in at[1:]:  # a station within 1e-6 mm of a coarser spacing's is that station
+        xs = np.sort(np.concatenate([xs, s[np.abs(s[:, None] - xs[None, :]).min(axis=1) > 1e-6]]))
+    chains = [np.argmin(np.abs(s[:, None] - xs[None, :]), axis=1).tolist() for s in at]
     pairs = switch_panel(pair, side, xs, geometry)
     running, cant, depth = pair.rail(side), pair.track.cant, pair.track.gauge_depth
     blades = [{side: (lambda yr, xi=float(xi): blade_mask(running, geometry, xi, cant, depth, yr))} for xi in xs]
-    return contact_field(pairs, toe + xs, y_w, wheel_load, [f"switch x={xi / 1e3:.3f} m" for xi in xs], blades)
+    names = [f"switch x={xi / 1e3:.3f} m" for xi in xs]
+    fields = contact_fields(pairs, toe + xs, y_w, wheel_load, names, blades, chains)
+    return [fields[order.index(i)] for i in range(len(spacings))]

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import partial
 from typing import Literal
 
@@ -30,7 +30,7 @@ from rpo.dynamics.lateral_track import LateralTrack
 from rpo.dynamics.model import DynamicsModel
 from rpo.dynamics.simulate import Simulation, simulate, simulate_batch
 from rpo.dynamics.stability import CRITICAL_SPEED_AMPLITUDE, growth_rate, reported_critical_speed
-from rpo.dynamics.tables import DEFAULT_SPACING, N_PATCHES, ContactField, contact_field, panel_stations, route_field
+from rpo.dynamics.tables import DEFAULT_SPACING, N_PATCHES, ContactField, contact_field, route_field, route_fields
 from rpo.dynamics.track import TrackLayout
 from rpo.dynamics.turnout import CN60_NO12, SwitchGeometry
 from rpo.dynamics.vehicle import ModelKind, Vehicle
@@ -151,8 +151,8 @@ def contact_field_for(pair: WheelRailPair, case: TrackCase, y_w: np.ndarray, whe
 class FieldTask:
     """The contact fields of one route on one set of rails at one or more station spacings (a task).
 
-    The stations of a spacing are those of twice that spacing and the ones between (:func:`panel_stations`),
-    so the field is solved once at the finest spacing and the coarser ones take its stations.
+    A station shared by several spacings is swept once (:func:`rpo.dynamics.tables.route_fields`); each
+    spacing's field continues its contacts along its own stations, so it is the same as that spacing's alone.
     """
 
     rail: str
@@ -164,23 +164,15 @@ class FieldTask:
 
 
 def build_field(task: FieldTask) -> dict[float | None, ContactField]:
-    """Task: the contact field of ``task`` at each of its spacings, ``{spacing: field}``."""
+    """Task: the contact field of ``task`` at each of its spacings, ``{spacing: field}``: each the same as the
+    field of that spacing alone, every station swept once."""
     case = task.case
     if case.kind != "turnout":
         field = contact_field_for(task.pair, case, task.y_w, task.wheel_load)
         return {sp: field for sp in task.spacings}
-    spacing = {sp: DEFAULT_SPACING if sp is None else sp for sp in task.spacings}
-    finest = min(spacing.values())
-    fine = contact_field_for(task.pair, replace(case, spacing=finest), task.y_w, task.wheel_load)
-    out = {}
-    for sp, d in spacing.items():
-        keep = np.isclose(fine.x[:, None] - case.toe, panel_stations(d, case.geometry)[None, :], atol=1e-6).any(axis=1)
-        out[sp] = (
-            fine
-            if keep.all()
-            else ContactField(fine.x[keep], tuple(s for s, k in zip(fine.sections, keep, strict=True) if k))
-        )
-    return out
+    spacing = [DEFAULT_SPACING if sp is None else sp for sp in task.spacings]
+    fields = route_fields(task.pair, case.blade_side, case.toe, task.y_w, task.wheel_load, spacing, case.geometry)
+    return dict(zip(task.spacings, fields, strict=True))
 
 
 @dataclass(frozen=True)

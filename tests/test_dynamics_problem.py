@@ -344,3 +344,33 @@ def test_vertical_track_block_gives_the_wheelsets_a_bounce_dof(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["vertical_track"]["stiffness_n_per_mm"] == VerticalTrack.stiffness
     assert not any(item.startswith("vertical dynamics") for item in s["left_out"])
+
+
+@pytest.mark.slow
+def test_plain_track_results_converge_in_the_table_step(tmp_path):
+    """The contact tables' y_w step on plain track: the EMU car on the lateral track on the worn CN60 rails, an
+    R 800 m curve at 120 km/h (0.74 m/s² cant deficiency, flange contact on the outer wheels), seed 1.  Every
+    EN 14363 force, Y/Q, ΣY, Tγ and ride value at the default 0.1 mm lies within 0.6 % of its value at 0.025 mm
+    (measured at most 0.45 %, the outer wheel's peak lateral force: the linear interpolation's error at the
+    tables' kinks, of the order of the step's share of a kink's width).  The outer rail's RCF index is left out:
+    the WLRM damage function's own kinks (15, 65, 175 N) turn 0.3 % in Tγ into 4.6 % (docs/dynamics.md §3)."""
+    from rpo.problem.dynamics_verify import solve_dynamics
+
+    f = tmp_path / "curve.yaml"
+    f.write_text(
+        f"schema_version: 1\nname: curve\ndesign_problem: {ROOT / 'problems' / 'lma_cn60_worn.yaml'}\n"
+        "dynamics: {vehicle: emu_crh380a, model: vehicle, speed: 120.0, friction: 0.4, rails: stock,\n"
+        "  track: {kind: curve, radius: 800.0, cant: 100.0, transition: 60.0, arc: 100.0, lead: 40.0, trail: 20.0},\n"
+        "  irregularities: {level: low, seeds: 1}, lateral_track: {}, y_max: 20.0, critical_speed: false}\n"
+    )
+    lp, spec, _ = load_dynamics(f)
+    runs = {
+        step: solve_dynamics(lp, spec.model_copy(update={"y_step": step}), progress=lambda _m: None, workers=1)
+        for step in (0.1, 0.025)
+    }
+    coarse, fine = (runs[s].summary["routes"]["through"] for s in (0.1, 0.025))
+    metrics = ["max_lateral_force_n", "max_derailment_quotient", "max_track_shift_force_n", "mean_wear_index_n",
+               "rms_acc_lat_carbody", "comfort"]  # fmt: skip
+    for side in SIDES:
+        for m in metrics + (["rcf_damage_index"] if side == "left" else []):
+            assert coarse[side][m]["old"] == pytest.approx(fine[side][m]["old"], rel=6e-3), (side, m)

@@ -566,7 +566,8 @@ def _bilinear(data: np.ndarray, y0: float, step: float, y: np.ndarray, k, s) -> 
         raise SolveError(
             "dynamics",
             f"a wheelset left the contact table (y_w = {bad:.2f} mm, tabulated "
-            f"{lo:g}..{hi:g} mm): flange climbing or derailment",
+            f"{lo:g}..{hi:g} mm): flange climbing or derailment, or these rails' flange contact lies beyond the "
+            "tables (raise dynamics.y_max, or y_max_blade on a diverging route)",
         )
     i = np.minimum(u.astype(np.intp), n - 2)
     t = (u - i)[..., None]

@@ -68,6 +68,8 @@ _CONFORMAL_B = 0.05
 #: station spacing along the switch panel [mm] chosen by the convergence study (docs/dynamics.md)
 DEFAULT_SPACING = 50.0
 _WEIGHT = PATCH_FIELDS.index("weight")
+#: Poisson's ratio of the wheel and rail steel for Kalker's coefficients [-]
+_POISSON = 0.28
 
 
 @dataclass(frozen=True)
@@ -381,7 +383,7 @@ def section_table(
     wheel_load: float,
     name: str = "",
     modulus: float | None = None,
-    poisson: float = 0.28,
+    poisson: float = _POISSON,
     blade: dict[Side, Callable[[np.ndarray], np.ndarray]] | None = None,
     previous: SectionTable | None = None,
 ) -> SectionTable:
@@ -687,7 +689,7 @@ def contact_fields(
             previous = tables[-1] if tables else None
             if i not in points:
                 guess = previous.roll if previous is not None else None
-                points[i] = _station_points(pairs[i], y_w, wheel_load, names[i], None, 0.28, blades[i], guess)
+                points[i] = _station_points(pairs[i], y_w, wheel_load, names[i], None, _POISSON, blades[i], guess)
             tables.append(_continue(points[i], previous))
         fields.append(ContactField(x[chain], tuple(tables)))
     return fields

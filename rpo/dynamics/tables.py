@@ -19,6 +19,7 @@ its geometry held at the value where it exists.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -681,7 +682,8 @@ def contact_fields(
     blades = list(blades) if blades is not None else [None] * len(pairs)
     chains = [list(c) for c in chains] if chains is not None else [list(range(len(pairs)))]
     x = np.asarray(x, dtype=float)
-    points: dict[int, _StationPoints] = {}
+    uses = Counter(i for chain in chains for i in chain)
+    points: dict[int, _StationPoints] = {}  # the swept stations a later chain still needs
     fields = []
     for chain in chains:
         tables: list[SectionTable] = []
@@ -691,6 +693,9 @@ def contact_fields(
                 guess = previous.roll if previous is not None else None
                 points[i] = _station_points(pairs[i], y_w, wheel_load, names[i], None, _POISSON, blades[i], guess)
             tables.append(_continue(points[i], previous))
+            uses[i] -= 1
+            if not uses[i]:
+                del points[i]
         fields.append(ContactField(x[chain], tuple(tables)))
     return fields
 

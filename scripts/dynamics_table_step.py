@@ -27,7 +27,8 @@ sys.path.insert(0, str(ROOT))
 
 from rpo.problem.dynamics import design_rails, load_dynamics  # noqa: E402
 from rpo.problem.dynamics_verify import solve_dynamics, verdicts  # noqa: E402
-from rpo.rundir import run_directory, write_csv, write_json  # noqa: E402
+from rpo.problem.schema import DynamicsSpec  # noqa: E402
+from rpo.rundir import claim_out, run_directory, write_csv, write_json  # noqa: E402
 
 
 def ratios(summary: dict, step: float) -> list[dict]:
@@ -55,11 +56,12 @@ def figure(table: pd.DataFrame, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(8, 5))
-    groups = table.groupby(["where", "metric"], sort=False)
-    colours = plt.get_cmap("tab20")(np.linspace(0.0, 1.0, max(len(groups), 2)))
-    for c, ((where, metric), g) in zip(colours, groups, strict=False):
+    colours = plt.get_cmap("tab10").colors
+    styles = ("o-", "s--", "^:", "D-.")  # with ten colours: forty criteria told apart
+    for i, ((where, metric), g) in enumerate(table.groupby(["where", "metric"], sort=False)):
         g = g.sort_values("y_step_mm")
-        ax.plot(g.y_step_mm, g.change_pct, "o-", color=c, lw=1, ms=3, label=f"{where}: {metric}")
+        style, c = styles[(i // len(colours)) % len(styles)], colours[i % len(colours)]
+        ax.plot(g.y_step_mm, g.change_pct, style, color=c, lw=1, ms=3, label=f"{where}: {metric}")
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xscale("log")
     steps = np.sort(table.y_step_mm.unique())
@@ -82,13 +84,15 @@ def main() -> None:
     a = ap.parse_args()
     path = Path(a.problem)
     lp, spec, _ = load_dynamics(path)
+    claim_out(a.out)  # a refused or busy --out is found before the runs, not after them
+    steps = sorted(set(a.steps), reverse=True)
     rows, runs = [], {}
-    for step in sorted(a.steps, reverse=True):
+    for step in steps:
         print(f"y_step {step:g} mm ...", flush=True)
         t0 = time.perf_counter()
         run = solve_dynamics(
             lp,
-            spec.model_copy(update={"y_step": step, "convergence": False}),
+            DynamicsSpec.model_validate({**spec.model_dump(), "y_step": step, "convergence": False}),
             progress=lambda _m: None,
             base=path.parent,
             design=design_rails,
@@ -100,17 +104,17 @@ def main() -> None:
             "worse": run.summary["verdict"]["worse"] if run.summary.get("verdict") else None,
         }
     table = pd.DataFrame(rows)
-    finest = table[table.y_step_mm == min(a.steps)].set_index(["where", "metric"]).ratio
+    finest = table[table.y_step_mm == steps[-1]].set_index(["where", "metric"]).ratio
     keys = list(zip(table["where"], table.metric, strict=True))
     table["change_pct"] = 100.0 * (table.ratio / finest.loc[keys].to_numpy() - 1)
     for step in runs:
         at = table[table.y_step_mm == step]
-        i = int(np.argmax(np.abs(at.change_pct.to_numpy())))
+        i = int(np.nanargmax(np.abs(at.change_pct.to_numpy())))
         runs[step]["largest_change_pct"] = float(at.change_pct.iloc[i])
         runs[step]["largest_change_at"] = f"{at['where'].iloc[i]}: {at.metric.iloc[i]}"
     with run_directory(a.out, command="dynamics_table_step", problem=str(path)) as tmp:
         write_csv(table, tmp / "table_step.csv")
-        write_json(tmp / "table_step.json", {"problem": str(path), "finest_mm": min(a.steps), "steps": runs})
+        write_json(tmp / "table_step.json", {"problem": str(path), "finest_mm": steps[-1], "steps": runs})
         figure(table, tmp / "table_step.png")
     for step, r in runs.items():
         print(

@@ -352,9 +352,11 @@ def test_plain_track_results_converge_in_the_table_step(tmp_path):
     R 800 m curve at 120 km/h (0.74 m/s² cant deficiency, flange contact on the outer wheels), seed 1.  Every
     EN 14363 force, Y/Q, ΣY, Tγ and ride value at the default 0.1 mm lies within 0.6 % of its value at 0.025 mm
     (measured at most 0.45 %, the outer wheel's peak lateral force: the linear interpolation's error at the
-    tables' kinks, of the order of the step's share of a kink's width).  The outer rail's RCF index is left out:
-    the WLRM damage function's own kinks (15, 65, 175 N) turn 0.3 % in Tγ into 4.6 % (docs/dynamics.md §3)."""
+    tables' kinks, of the order of the step's share of a kink's width); the inner (left) rail's RCF index too
+    (0.24 %).  The outer rail's RCF index is left out: the WLRM damage function's own kinks (15, 65, 175 N) turn
+    0.3 % in its Tγ into 4.6 % (docs/dynamics.md §3)."""
     from rpo.problem.dynamics_verify import solve_dynamics
+    from rpo.problem.schema import DynamicsSpec
 
     f = tmp_path / "curve.yaml"
     f.write_text(
@@ -365,7 +367,9 @@ def test_plain_track_results_converge_in_the_table_step(tmp_path):
     )
     lp, spec, _ = load_dynamics(f)
     runs = {
-        step: solve_dynamics(lp, spec.model_copy(update={"y_step": step}), progress=lambda _m: None, workers=1)
+        step: solve_dynamics(
+            lp, DynamicsSpec.model_validate({**spec.model_dump(), "y_step": step}), progress=lambda _m: None, workers=1
+        )
         for step in (0.1, 0.025)
     }
     coarse, fine = (runs[s].summary["routes"]["through"] for s in (0.1, 0.025))

@@ -10,9 +10,18 @@ import numpy as np
 import pytest
 
 from rpo.contact.sweep import contact_sweep
-from rpo.dynamics.tables import _JUMP, N_PATCHES, PATCH_FIELDS, ContactField, SectionTable
+from rpo.dynamics.tables import (
+    _JUMP,
+    N_PATCHES,
+    PATCH_FIELDS,
+    ContactField,
+    SectionTable,
+    contact_field,
+    contact_fields,
+)
 from rpo.dynamics.turnout import CN60_NO12, CURVATURE_RAMP, route_layout, switch_panel, switch_rail_profile
 from rpo.dynamics.verify import FieldTask, TrackCase, build_field, contact_field_for
+from rpo.errors import SolveError
 from rpo.problem.loader import load_problem
 from rpo.profiles import generators as gen
 from rpo.track import parse_cant
@@ -171,6 +180,8 @@ def test_switch_field_patches_are_physical_contacts(worn_pair, route):
     assert set(coarse.x) <= set(fine.x) and len(fine.x) > 1.8 * len(coarse.x)
     alone = contact_field_for(worn_pair, replace(case, spacing=400.0), y_w, 54.6e3)
     assert np.array_equal(coarse.data, alone.data) and np.array_equal(coarse.nodes, alone.nodes)
+    reverse = build_field(FieldTask("old", worn_pair, case, y_w, 54.6e3, (200.0, 400.0)))  # asked finest first
+    assert np.array_equal(reverse[400.0].data, alone.data) and np.array_equal(reverse[200.0].data, fine.data)
     S = fine.sections
     for k in range(len(S) - 1):
         a, b = S[k], S[k + 1]
@@ -242,3 +253,15 @@ def test_roll_iteration_settles_next_to_a_blade_corner():
     k = int(np.argmin(np.abs(tab.y_w - 10.8)))
     # the roll moves ~1e-4 rad per 0.1 mm of y_w here; a wrong root would sit on another branch (~1e-3 off)
     assert abs(tab.roll[k] - 0.5 * (tab.roll[k - 1] + tab.roll[k + 1])) < 2e-4
+
+
+def test_a_field_needs_one_position_name_and_blade_per_station(worn_pair):
+    """Stations, positions, names and blade classifiers come one per station, and a chain of stations is
+    increasing: found before any station is swept."""
+    y_w = np.round(np.arange(-4, 5) * 0.5, 10)
+    with pytest.raises(SolveError, match="1 stations need 1 positions"):
+        contact_field([worn_pair], [0.0, 100.0], y_w, 54.6e3)
+    with pytest.raises(SolveError, match="names"):
+        contact_field([worn_pair], [0.0], y_w, 54.6e3, names=["a", "b"])
+    with pytest.raises(SolveError, match="increasing"):
+        contact_fields([worn_pair, worn_pair], [0.0, 100.0], y_w, 54.6e3, chains=[[1, 0]])

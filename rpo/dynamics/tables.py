@@ -673,15 +673,26 @@ def contact_fields(
     """Several fields over subsets of one set of stations, each station swept once.
 
     ``chains``: per field the indices of its stations into ``pairs`` (increasing; default one field of all).
-    Each field's contacts continue from station to station along its own chain, so a field is the same as
-    :func:`contact_field` of its stations alone: the stations are swept chain by chain, the first chain's
-    from its own previous station and a later chain's new stations from their previous station in that chain
-    (their roll iteration's start).
+    Each field's contacts continue from station to station along its own chain.  The stations are swept chain
+    by chain, each new one's roll iteration started from its previous station in that chain: the first chain's
+    field is exactly :func:`contact_field` of its stations alone; a later chain's stations that an earlier
+    chain swept started from another guess, so its field equals its own alone to the roll iteration's tolerance
+    (on the worn CN60 switch at 0.025 m: rolls within 3e-7 rad, and at 2 of 183 000 nodes the other root of a
+    near-degenerate contact).
     """
-    names = list(names) if names is not None else [f"station {i}" for i in range(len(pairs))]
-    blades = list(blades) if blades is not None else [None] * len(pairs)
-    chains = [list(c) for c in chains] if chains is not None else [list(range(len(pairs)))]
+    n = len(pairs)
+    names = list(names) if names is not None else [f"station {i}" for i in range(n)]
+    blades = list(blades) if blades is not None else [None] * n
+    chains = [list(c) for c in chains] if chains is not None else [list(range(n))]
     x = np.asarray(x, dtype=float)
+    if x.shape != (n,) or len(names) != n or len(blades) != n:
+        raise SolveError(
+            "dynamics tables",
+            f"{n} stations need {n} positions, names and blades (got {x.size}, {len(names)}, {len(blades)})",
+        )
+    for c in chains:
+        if not c or np.any(np.diff(c) <= 0) or c[0] < 0 or c[-1] >= n:
+            raise SolveError("dynamics tables", f"a chain of stations must be increasing indices below {n}: {c}")
     uses = Counter(i for chain in chains for i in chain)
     points: dict[int, _StationPoints] = {}  # the swept stations a later chain still needs
     fields = []
@@ -736,8 +747,12 @@ def route_fields(
     spacings: Sequence[float],
     geometry: SwitchGeometry = CN60_NO12,
 ) -> list[ContactField]:
-    """:func:`route_field` at each of ``spacings`` [mm], every station swept once: each field the same as
-    :func:`route_field` at its spacing alone (the coarsest spacing's stations are swept first)."""
+    """:func:`route_field` at each of ``spacings`` [mm], every station swept once (:func:`contact_fields`): the
+    coarsest spacing's stations are swept first, so its field is exactly :func:`route_field` at that spacing
+    alone (a run's own spacing, its convergence pair the finer), the finer ones to the roll iteration's
+    tolerance."""
+    if not spacings:
+        raise SolveError("dynamics tables", "route_fields needs at least one station spacing")
     order = sorted(range(len(spacings)), key=lambda i: -spacings[i])
     at = [panel_stations(spacings[i], geometry) for i in order]
     xs = at[0]

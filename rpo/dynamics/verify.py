@@ -7,8 +7,8 @@ combines them: per route and metric the old and new seed means, their range over
 ratio per seed (mean and range), the verdict, and the convergence pair (the ratios at the default station
 spacing and at half of it).
 
-Task functions (module level, picklable arguments): :func:`build_field` (the contact field of a route
-on one set of rails at one spacing), :func:`run_passages` (the passages of a route, integrated together),
+Task functions (module level, picklable arguments): :func:`build_field` (the contact fields of a route
+on one set of rails at its station spacings), :func:`run_passages` (the passages of a route, integrated together),
 :func:`run_passage` and :func:`run_critical_speed`.
 """
 
@@ -152,7 +152,8 @@ class FieldTask:
     """The contact fields of one route on one set of rails at one or more station spacings (a task).
 
     A station shared by several spacings is swept once (:func:`rpo.dynamics.tables.route_fields`); each
-    spacing's field continues its contacts along its own stations, so it is the same as that spacing's alone.
+    spacing's field continues its contacts along its own stations, the coarsest (the run's own) exactly as
+    that spacing's alone.
     """
 
     rail: str
@@ -164,8 +165,8 @@ class FieldTask:
 
 
 def build_field(task: FieldTask) -> dict[float | None, ContactField]:
-    """Task: the contact field of ``task`` at each of its spacings, ``{spacing: field}``: each the same as the
-    field of that spacing alone, every station swept once."""
+    """Task: the contact field of ``task`` at each of its spacings, ``{spacing: field}``, every station swept
+    once (:func:`rpo.dynamics.tables.route_fields`)."""
     case = task.case
     if case.kind != "turnout":
         field = contact_field_for(task.pair, case, task.y_w, task.wheel_load)

@@ -54,7 +54,7 @@ __all__ = [
 
 #: per-patch quantities, in the order of :attr:`SectionTable.patches` (axis 0)
 PATCH_FIELDS = ("weight", "gamma", "r", "lat", "a1", "b1", "y_rail", "c11", "c22", "c23", "c33")
-#: the wheelset quantities that precede the patch quantities in a table's rows (:meth:`SectionTable.stacked`)
+#: the wheelset quantities that precede the patch quantities in a field's rows (:meth:`SectionTable.common`)
 COMMON_FIELDS = ("roll", "dz", "droll", "ddz", "delta_r")
 #: the patch slots of a wheel: body (running/stock rail, switch blade) and band (field side, gauge side)
 PATCH_NAMES = ("rail_0", "rail_1", "blade_0", "blade_1")
@@ -118,14 +118,12 @@ class SectionTable:
     y_wheel: np.ndarray
     level: float
 
-    def stacked(self) -> np.ndarray:
-        """All tabulated quantities as one array, shape (len(COMMON_FIELDS) + 2 N_PATCHES len(PATCH_FIELDS), n)."""
-        return np.concatenate(
-            [
-                np.stack([getattr(self, f) for f in COMMON_FIELDS]),
-                self.patches.reshape(-1, self.y_w.size),
-            ]
-        )
+    def common(self) -> np.ndarray:
+        """The wheelset quantities :data:`COMMON_FIELDS` as one array, shape (len(COMMON_FIELDS), n).
+
+        A field's rows (:attr:`ContactField.data`, :meth:`ContactField.at`) are these, then :attr:`patches`
+        flattened (quantity, side, slot): ``len(COMMON_FIELDS) + 2 N_PATCHES len(PATCH_FIELDS)`` in all."""
+        return np.stack([getattr(self, f) for f in COMMON_FIELDS])
 
 
 def _track_bands(yk: np.ndarray, gap: np.ndarray, centre: int) -> np.ndarray:
@@ -431,15 +429,13 @@ def _interval_ends(a: SectionTable, b: SectionTable) -> list[np.ndarray]:
     Returns one array (no jump) or two (the halves ``a .. mid`` and ``mid .. b``).
     """
     n = a.y_w.size
-    shape = (len(PATCH_FIELDS), 2, N_PATCHES, n)
-    nc = len(COMMON_FIELDS)
-    pa, pb = a.stacked()[nc:].reshape(shape).copy(), b.stacked()[nc:].reshape(shape).copy()
+    pa, pb = a.patches.copy(), b.patches.copy()
     only_a = a.present & ~b.present
     only_b = b.present & ~a.present
     geo = np.arange(len(PATCH_FIELDS)) != _WEIGHT
     pb[geo] = np.where(only_a, pa[geo], pb[geo])
     pa[geo] = np.where(only_b, pb[geo], pa[geo])
-    ca, cb = a.stacked()[:nc], b.stacked()[:nc]
+    ca, cb = a.common(), b.common()
 
     def end(common: np.ndarray, patches: np.ndarray) -> np.ndarray:
         return np.concatenate([common, patches.reshape(-1, n)])
@@ -507,7 +503,7 @@ class ContactField:
     @property
     def data(self) -> np.ndarray:
         """Both ends of every interval's quantities, shape (intervals, y_w nodes, 2, nq) (rows as in
-        :meth:`SectionTable.stacked`); an interval holding a contact jump is two intervals (its halves)."""
+        :meth:`SectionTable.common`); an interval holding a contact jump is two intervals (its halves)."""
         return self._intervals[0]
 
     @property
@@ -540,7 +536,7 @@ class ContactField:
         Returns
         -------
         ndarray, shape (nq,) + y.shape
-            Rows as in :meth:`SectionTable.stacked`.
+            Rows as in :meth:`SectionTable.common`.
 
         Raises
         ------
